@@ -1,0 +1,1 @@
+"""Turning behaviour into LeRobotDatasets: scripted play, teleoperation, writer, hub, summary."""

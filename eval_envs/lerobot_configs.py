@@ -1,0 +1,1 @@
+"""LeRobot EnvConfig registrations (filled by the evaluation module)."""

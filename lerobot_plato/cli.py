@@ -1,0 +1,121 @@
+"""`lerobot-plato`: one CLI for the play-data, training and benchmark jobs of the project.
+
+    lerobot-plato record-scripted --env block2d --episodes 400 --repo-id local/block2d_play --root data/block2d_play
+    lerobot-plato info data/block2d_play
+    lerobot-plato push --root data/block2d_play --repo-id local/block2d_play
+    lerobot-plato train --policy plato --dataset data/block2d_play --steps 20000 --output-dir outputs/plato
+    lerobot-plato benchmark --env block2d
+    lerobot-plato demo
+
+Evaluation is LeRobot's own: `lerobot-eval --policy.path=<ckpt> --env.type=plato_block2d --env.task=all`.
+Run `lerobot-plato <command> --help` for each command's options.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Callable, Sequence
+
+COMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace, list[str]], int]]] = {}
+
+
+def command(name: str, help_text: str):
+    """Register `add_arguments` + `run` under `name`."""
+
+    def wrap(cls):
+        COMMANDS[name] = (help_text, cls.add_arguments, cls.run)
+        return cls
+
+    return wrap
+
+
+def _env_names() -> list[str]:
+    from eval_envs import PLAY_ENVS
+
+    return sorted(PLAY_ENVS)
+
+
+@command("record-scripted", "generate scripted play into a new LeRobotDataset")
+class RecordScripted:
+    @staticmethod
+    def add_arguments(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--env", required=True, choices=_env_names(), help="play world")
+        p.add_argument("--episodes", type=int, required=True, help="number of play episodes (3-5 primitives each)")
+        p.add_argument("--repo-id", required=True, help="dataset repo id, e.g. local/block2d_play")
+        p.add_argument("--root", required=True, help="new directory to write the dataset into")
+        p.add_argument("--seed", type=int, default=0, help="episode i is generated from seed + i")
+        p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel worker processes")
+
+    @staticmethod
+    def run(args: argparse.Namespace, extra: list[str]) -> int:
+        from dataset_builders.scripted_play import record_scripted
+        from dataset_builders.summary import summarize
+
+        result = record_scripted(args.env, args.episodes, args.repo_id, args.root, args.seed, args.workers)
+        print(
+            f"wrote {result.episodes} episodes, {result.frames} frames in {result.seconds:.1f} s "
+            f"({result.frames / result.seconds:.0f} frames/s) to {result.root}"
+        )
+        print(summarize(result.root).format())
+        if result.error:
+            print(f"recording stopped early; every finished episode was kept:\n{result.error}", file=sys.stderr)
+            return 1
+        return 0
+
+
+@command("info", "summarise a play dataset")
+class Info:
+    @staticmethod
+    def add_arguments(p: argparse.ArgumentParser) -> None:
+        p.add_argument("root", help="dataset directory")
+
+    @staticmethod
+    def run(args: argparse.Namespace, extra: list[str]) -> int:
+        from dataset_builders.summary import summarize
+
+        print(summarize(args.root).format())
+        return 0
+
+
+@command("push", "place a dataset in the local hub cache (loadable by repo id offline), or push it to the Hub")
+class Push:
+    @staticmethod
+    def add_arguments(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--root", required=True, help="dataset directory")
+        p.add_argument("--repo-id", required=True, help="owner/name under which to make it available")
+        p.add_argument("--to-hub", action="store_true", help="also push to the Hugging Face Hub (needs network)")
+        p.add_argument("--private", action="store_true", help="with --to-hub: create a private repo")
+        p.add_argument("--overwrite", action="store_true", help="replace an existing local cache entry")
+
+    @staticmethod
+    def run(args: argparse.Namespace, extra: list[str]) -> int:
+        from dataset_builders.hub import push
+
+        target = push(args.root, args.repo_id, to_hub=args.to_hub, private=args.private, overwrite=args.overwrite)
+        print(f"LeRobotDataset({args.repo_id!r}) now loads {target}" + (" (and it is on the Hub)" if args.to_hub else ""))
+        return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="lerobot-plato", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="command")
+    for name, (help_text, add_arguments, _) in COMMANDS.items():
+        add_arguments(sub.add_parser(name, help=help_text, description=help_text))
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args, extra = parser.parse_known_args(argv)
+    _, _, run = COMMANDS[args.command]
+    if extra and not getattr(run, "accepts_extra", False):
+        parser.error(f"unrecognized arguments: {' '.join(extra)}")
+    return run(args, extra)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""The three LeRobot policy types of the project."""

@@ -1,0 +1,1 @@
+"""Model-card templates (one markdown file per method), filled in when a checkpoint is saved."""
