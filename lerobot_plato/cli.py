@@ -16,16 +16,21 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
-COMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace, list[str]], int]]] = {}
+COMMANDS: dict[str, type] = {}
 
 
-def command(name: str, help_text: str):
-    """Register `add_arguments` + `run` under `name`."""
+def command(name: str, help_text: str, accepts_policy_args: bool = False):
+    """Register a command class (with `add_arguments(parser)` and `run(args, policy_args) -> int`) under `name`.
+
+    Commands with `accepts_policy_args` also take `--policy.<field>=<value>` options (any field of the policy's
+    config, as with lerobot-train), passed to `run` as a list.
+    """
 
     def wrap(cls):
-        COMMANDS[name] = (help_text, cls.add_arguments, cls.run)
+        cls.help_text, cls.accepts_policy_args = help_text, accepts_policy_args
+        COMMANDS[name] = cls
         return cls
 
     return wrap
@@ -62,6 +67,36 @@ class RecordScripted:
         if result.error:
             print(f"recording stopped early; every finished episode was kept:\n{result.error}", file=sys.stderr)
             return 1
+        return 0
+
+
+@command("train", "train plato / play_lmp / play_gcbc with the fast in-memory trainer", accepts_policy_args=True)
+class Train:
+    @staticmethod
+    def add_arguments(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--policy", required=True, choices=("plato", "play_lmp", "play_gcbc"))
+        p.add_argument("--dataset", required=True, help="play dataset directory")
+        p.add_argument("--output-dir", required=True, help="run directory (checkpoints, train_log.csv)")
+        p.add_argument("--steps", type=int, default=20_000)
+        p.add_argument("--batch-size", type=int, default=1024)
+        p.add_argument("--seed", type=int, default=0)
+        p.add_argument("--log-freq", type=int, default=100)
+        p.add_argument("--save-freq", type=int, default=5_000)
+        p.add_argument("--resume", action="store_true", help="continue the run in --output-dir")
+        p.add_argument("--device", default=None, help="cuda / cpu / ... (default: CUDA when available)")
+        p.add_argument("--repo-id", default=None, help="dataset repo id recorded in the checkpoint")
+        p.epilog = "Policy fields: --policy.<field>=<value>, e.g. --policy.horizon=20 --policy.beta=1e-3"
+
+    @staticmethod
+    def run(args: argparse.Namespace, policy_args: list[str]) -> int:
+        from lerobot_plato.train import TrainConfig, train
+
+        cfg = TrainConfig(
+            policy=args.policy, dataset=args.dataset, output_dir=args.output_dir, steps=args.steps,
+            batch_size=args.batch_size, seed=args.seed, log_freq=args.log_freq, save_freq=args.save_freq,
+            resume=args.resume, device=args.device, repo_id=args.repo_id, policy_args=policy_args,
+        )
+        print(f"checkpoint: {train(cfg)}")
         return 0
 
 
@@ -103,18 +138,20 @@ def build_parser() -> argparse.ArgumentParser:
         prog="lerobot-plato", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="command")
-    for name, (help_text, add_arguments, _) in COMMANDS.items():
-        add_arguments(sub.add_parser(name, help=help_text, description=help_text))
+    for name, cls in COMMANDS.items():
+        cls.add_arguments(sub.add_parser(name, help=cls.help_text, description=cls.help_text))
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args, extra = parser.parse_known_args(argv)
-    _, _, run = COMMANDS[args.command]
-    if extra and not getattr(run, "accepts_extra", False):
-        parser.error(f"unrecognized arguments: {' '.join(extra)}")
-    return run(args, extra)
+    cls = COMMANDS[args.command]
+    policy_args = [a for a in extra if a.startswith("--policy.")] if cls.accepts_policy_args else []
+    unknown = [a for a in extra if a not in policy_args]
+    if unknown:
+        parser.error(f"unrecognized arguments: {' '.join(unknown)}")
+    return cls.run(args, policy_args)
 
 
 if __name__ == "__main__":

@@ -6,3 +6,13 @@ os.environ.setdefault("HF_DATASETS_OFFLINE", "1")
 os.environ.setdefault("WANDB_MODE", "disabled")
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+
+import pytest
+
+
+@pytest.fixture(scope="session")
+def synthetic_dataset(tmp_path_factory):
+    """A 12-episode synthetic play dataset (1800 frames) with the real schema."""
+    from tests.synthetic_play import write_synthetic_play
+
+    return write_synthetic_play(tmp_path_factory.mktemp("synthetic") / "play")

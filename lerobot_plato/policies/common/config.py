@@ -1,0 +1,155 @@
+"""Configuration fields shared by the three play policies (PLATO, Play-LMP, Play-GCBC).
+
+Defaults are the paper's Table 1 for Block2D with scripted play and the authors' optimiser (Adam, lr 4e-4 at batch
+1024, weight decay 5e-6, no gradient clipping, no schedule). Every field is settable as `--policy.<field>=...`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from lerobot.configs import FeatureType, NormalizationMode, PolicyFeature, PreTrainedConfig
+from lerobot.optim import AdamConfig
+
+STATE = "observation.state"
+ENV_STATE = "observation.environment_state"
+GOAL = "observation.goal"
+CONTACT = "observation.contact"
+ACTION = "action"
+
+#: inputs the play policies read; `observation.contact` is a training label only, `observation.goal` comes from the
+#: goal-conditioned env at evaluation (hindsight goals are taken from the data during training)
+KNOWN_INPUTS = (STATE, ENV_STATE, GOAL, CONTACT)
+
+
+@dataclass
+class PlayPolicyConfig(PreTrainedConfig):
+    """Fields every play policy has.
+
+    Args:
+        horizon: H, length in frames of every training window (2 s = 20 frames at 10 Hz for Block2D).
+        replan_horizon: T <= H. At evaluation the latent plan (PLATO, Play-LMP) is recomputed from the prior and the
+            policy's GRU state is reset every T steps (the reference's `replan_horizon` = `flush_horizon` = 20).
+        policy_hidden_size: width of the policy GRU (2 layers) and of its MLP head.
+        object_state_noise_std: std of Gaussian noise added to the (normalised) object-state inputs during training,
+            the augmentation the paper uses for sim-to-real transfer (BlockReal); 0 disables it.
+        optimizer_lr: Adam learning rate (the reference's 3.9e-7 per sample times batch 1024).
+        optimizer_weight_decay: Adam L2 penalty (Adam's `weight_decay`, not AdamW's).
+        optimizer_grad_clip_norm: gradient-norm clip used by `lerobot-train` and the fast trainer; the reference does
+            not clip, so the default is large enough never to act.
+        normalization_mapping: per-feature-type normalisation; all inputs and the action targets are z-normalised
+            with dataset statistics (the goal uses the object-state statistics).
+    """
+
+    horizon: int = 20
+    replan_horizon: int = 20
+    policy_hidden_size: int = 64
+    object_state_noise_std: float = 0.0
+
+    optimizer_lr: float = 4e-4
+    optimizer_weight_decay: float = 5e-6
+    optimizer_grad_clip_norm: float = 1e6
+
+    normalization_mapping: dict[str, NormalizationMode] = field(
+        default_factory=lambda: {
+            "STATE": NormalizationMode.MEAN_STD,
+            "ENV": NormalizationMode.MEAN_STD,
+            "ACTION": NormalizationMode.MEAN_STD,
+        }
+    )
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.horizon < 2:
+            raise ValueError(f"--policy.horizon must be >= 2 frames (a window and its goal frame), got {self.horizon}")
+        if not 1 <= self.replan_horizon <= self.horizon:
+            raise ValueError(
+                f"--policy.replan_horizon (T={self.replan_horizon}) must be between 1 and --policy.horizon "
+                f"(H={self.horizon}): the policy was trained on windows of H frames, so a plan can be held for at "
+                "most H steps"
+            )
+        if self.object_state_noise_std < 0:
+            raise ValueError(f"--policy.object_state_noise_std must be >= 0, got {self.object_state_noise_std}")
+
+    # ----------------------------------------------------------------------------------------------- features
+    @property
+    def proprio_dim(self) -> int:
+        return self.input_features[STATE].shape[0]
+
+    @property
+    def object_dim(self) -> int:
+        return self.input_features[ENV_STATE].shape[0]
+
+    @property
+    def action_dim(self) -> int:
+        return self.output_features[ACTION].shape[0]
+
+    def validate_features(self) -> None:
+        """Keep the state-based inputs, drop the contact label, add the goal; refuse anything else."""
+        missing = [k for k in (STATE, ENV_STATE) if k not in self.input_features]
+        if missing:
+            raise ValueError(
+                f"{self.type} needs the input features {STATE!r} (robot proprioception) and {ENV_STATE!r} "
+                f"(object state); missing {missing}. Is this a play dataset recorded by lerobot-plato?"
+            )
+        unknown = [k for k in self.input_features if k not in KNOWN_INPUTS]
+        if unknown:
+            raise ValueError(
+                f"{self.type} does not know the input feature(s) {unknown}: it uses state observations only "
+                f"({STATE}, {ENV_STATE}, and {GOAL} at evaluation). Remove them from the dataset or rename them."
+            )
+        if ACTION not in self.output_features:
+            raise ValueError(f"{self.type} needs an {ACTION!r} output feature; got {list(self.output_features)}")
+        self.input_features.pop(CONTACT, None)
+        object_shape = self.input_features[ENV_STATE].shape
+        goal = self.input_features.get(GOAL)
+        if goal is not None and tuple(goal.shape) != tuple(object_shape):
+            raise ValueError(
+                f"{GOAL!r} must have the object-state shape {tuple(object_shape)} (the goal is an object state), "
+                f"got {tuple(goal.shape)}"
+            )
+        self.input_features[GOAL] = PolicyFeature(type=FeatureType.ENV, shape=tuple(object_shape))
+
+    # ------------------------------------------------------------------------------------------- optimisation
+    def get_optimizer_preset(self) -> AdamConfig:
+        return AdamConfig(
+            lr=self.optimizer_lr,
+            weight_decay=self.optimizer_weight_decay,
+            grad_clip_norm=self.optimizer_grad_clip_norm,
+        )
+
+    def get_scheduler_preset(self) -> None:
+        return None
+
+    @property
+    def reward_delta_indices(self) -> None:
+        return None
+
+
+@dataclass
+class LatentPlanConfig(PlayPolicyConfig):
+    """Fields of the latent-plan policies (Play-LMP and PLATO), defaults from Table 1 (Block2D, scripted play).
+
+    Args:
+        latent_dim: |z|, size of the latent plan / affordance.
+        beta: weight of KL(posterior || prior) in the loss.
+        posterior_hidden_size: hidden size per direction of the posterior's 2-layer bidirectional GRU (E-hidden).
+        prior_width: width of the prior MLP's 3 hidden layers (E'-width).
+        posterior_readout: "both_ends" (default: forward GRU output at the last frame + backward output at the first
+            frame) or "last_step" (the authors' code, surprise S5: both directions read at the last frame).
+    """
+
+    latent_dim: int = 16
+    beta: float = 1e-3
+    posterior_hidden_size: int = 128
+    prior_width: int = 128
+    posterior_readout: str = "both_ends"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.posterior_readout not in ("both_ends", "last_step"):
+            raise ValueError(
+                f"--policy.posterior_readout must be 'both_ends' or 'last_step', got {self.posterior_readout!r}"
+            )
+        if self.beta < 0:
+            raise ValueError(f"--policy.beta must be >= 0, got {self.beta}")

@@ -1,0 +1,50 @@
+"""Play-GCBC: goal-conditioned behaviour cloning on windows of play.
+
+    a_t = pi(proprio_t, objects_t, goal)            2-layer GRU + MLP(h -> h -> h -> A)
+    loss = MAE(a_{0:H-1}, normalised action targets)
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor, nn
+
+from lerobot_plato.policies.common.networks import RecurrentPolicy, add_object_noise, masked_mae, weighted_mean
+from lerobot_plato.policies.common.policy import PlayPolicy, WindowSample, window_sample_from_batch
+from lerobot_plato.policies.play_gcbc.configuration_play_gcbc import PlayGcbcConfig
+
+
+class PlayGcbcModel(nn.Module):
+    def __init__(self, config: PlayGcbcConfig):
+        super().__init__()
+        self.config = config
+        in_dim = config.proprio_dim + 2 * config.object_dim
+        self.policy = RecurrentPolicy(in_dim, config.policy_hidden_size, config.action_dim, head_hidden_layers=2)
+
+    def plan(self, proprio: Tensor, objects: Tensor, goal: Tensor) -> None:
+        return None
+
+    def act(self, proprio, objects, goal, plan, hidden):
+        actions, hidden = self.policy(torch.cat([proprio, objects, goal], dim=-1)[:, None], hidden)
+        return actions[:, 0], hidden
+
+    def loss(self, sample: WindowSample) -> tuple[Tensor, dict]:
+        w = sample.window
+        steps = w.action.shape[1] - 1  # the last frame is the goal
+        objects = add_object_noise(w.environment_state[:, :steps], self.config.object_state_noise_std, self.training)
+        goal = sample.goal[:, None].expand(-1, steps, -1)
+        predicted, _ = self.policy(torch.cat([w.state[:, :steps], objects, goal], dim=-1))
+        mae = weighted_mean(masked_mae(predicted, w.action[:, :steps], w.valid[:, :steps]), sample.weight)
+        return mae, {"action_mae": mae.item(), **sample.diagnostics}
+
+
+class PlayGcbcPolicy(PlayPolicy):
+    config_class = PlayGcbcConfig
+    name = "play_gcbc"
+
+    def build_model(self, config: PlayGcbcConfig) -> PlayGcbcModel:
+        return PlayGcbcModel(config)
+
+    def sample_from_batch(self, batch: dict[str, Tensor]) -> WindowSample:
+        return window_sample_from_batch(batch)
+

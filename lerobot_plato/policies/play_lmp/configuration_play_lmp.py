@@ -1,0 +1,36 @@
+"""Play-LMP configuration: latent motor plans learned from fixed windows of play (Lynch et al., 2019)."""
+
+from dataclasses import dataclass
+
+from lerobot.configs import PreTrainedConfig
+
+from lerobot_plato.policies.common.config import LatentPlanConfig
+
+
+@PreTrainedConfig.register_subclass("play_lmp")
+@dataclass
+class PlayLmpConfig(LatentPlanConfig):
+    """Play-LMP on H-frame windows drawn uniformly from play, the goal being the window's last object state.
+
+    posterior q(z | states of the window) (bidirectional GRU, states only, no actions);
+    prior p(z | proprio_0, objects_0, goal) (MLP, 3 hidden layers);
+    policy pi(a_t | proprio_t, objects_t, goal, z) (2-layer GRU + MLP head);
+    loss = MAE(actions of the first H-1 frames) + beta * KL(q || p), z sampled from q in training,
+    z = mean of the prior at evaluation.
+
+    All fields are those of `LatentPlanConfig` / `PlayPolicyConfig`; the defaults are Table 1's Block2D values
+    (H = 20, |z| = 16, beta = 1e-3, policy hidden 64, posterior hidden 128, prior width 128).
+    """
+
+    @property
+    def observation_delta_indices(self) -> list[int]:
+        return list(range(self.horizon))
+
+    @property
+    def action_delta_indices(self) -> list[int]:
+        return list(range(self.horizon))
+
+    @property
+    def drop_n_last_frames(self) -> int:
+        """LeRobot's sampler skips the last H-1 frames of each episode so that every window lies inside it."""
+        return self.horizon - 1
