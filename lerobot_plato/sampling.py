@@ -55,6 +55,7 @@ class InteractionWindows:
     pre_interaction: Windows  # tau(-)
     goal_index: torch.Tensor  # (B,) the goal frame for tau(i) (its last frame)
     pre_interaction_goal_index: torch.Tensor  # (B,) the goal frame used for tau(-)
+    interaction_id: torch.Tensor | None = None  # (B,) which interaction of the sampler (InteractionSampler only)
 
 
 def _uniform_int(low: torch.Tensor, high: torch.Tensor, generator: torch.Generator | None) -> torch.Tensor:
@@ -153,7 +154,7 @@ class InteractionSampler:
         pre_interaction_goal_from_own_window: bool = False,
     ) -> InteractionWindows:
         which = torch.randint(len(self.bounds), (batch_size,), generator=generator, device=self.bounds.device)
-        return sample_interaction_windows(
+        windows = sample_interaction_windows(
             self.bounds[which],
             self.last_index[which],
             horizon,
@@ -161,6 +162,8 @@ class InteractionSampler:
             generator,
             pre_interaction_goal_from_own_window,
         )
+        windows.interaction_id = which
+        return windows
 
 
 class FixedWindowSampler:

@@ -137,7 +137,7 @@ def save_checkpoint(run_dir: Path, step: int, total_steps: int, policy, preproce
     """LeRobot's checkpoint layout: checkpoints/<step>/{pretrained_model, training_state}, checkpoints/last."""
     from lerobot.common.train_utils import get_step_checkpoint_dir, save_training_state, update_last_checkpoint
 
-    checkpoint_dir = get_step_checkpoint_dir(run_dir / "checkpoints", total_steps, step)
+    checkpoint_dir = get_step_checkpoint_dir(run_dir, total_steps, step)
     pretrained = checkpoint_dir / "pretrained_model"
     policy.save_pretrained(pretrained)
     preprocessor.save_pretrained(pretrained)
