@@ -38,13 +38,30 @@ MIN_EPISODE_LENGTH = 2
 MAX_PRIMITIVE_STEPS = 1000
 
 
-def play_episode(env, seed: int) -> PlayEpisode | None:
+def next_primitive(env, rng: np.random.Generator, balanced: bool):
+    """The next primitive of the chain, or None when no primitive is allowed from the current state.
+
+    balanced=False is the reference's sampler (`env.sample_primitive`: an approach side first, then a primitive
+    allowed from it; in Block2D a third of all primitives are then lifts). balanced=True (default; the reference's
+    dataset is named "..._balanced") draws uniformly among the primitive *names* allowed from the current state:
+    the names are tried in a random order and the first allowed one is taken.
+    """
+    if not balanced:
+        return env.sample_primitive(rng, retreat=True)
+    for name in rng.permutation(np.array(env.primitive_names)):
+        primitive = env.sample_primitive(rng, name=str(name), retreat=True)
+        if primitive is not None:
+            return primitive
+    return None
+
+
+def play_episode(env, seed: int, balanced: bool = True) -> PlayEpisode | None:
     """Generate one scripted-play episode from `seed` (None if too short to keep)."""
     rng = np.random.default_rng(seed)
     obs, info = env.reset(seed=seed)
     states, env_states, actions, contacts, names = [], [], [], [], []
     for _ in range(int(rng.integers(MIN_PRIMITIVES, MAX_PRIMITIVES + 1))):
-        primitive = env.sample_primitive(rng, retreat=True)
+        primitive = next_primitive(env, rng, balanced)
         if primitive is None:
             break
         for _ in range(MAX_PRIMITIVE_STEPS):
@@ -77,7 +94,9 @@ class RecordingResult:
     error: str | None = None
 
 
-def _worker(env_name: str, repo_id: str, part_root: str, seeds: list[int], progress: mp.Queue) -> None:
+def _worker(
+    env_name: str, repo_id: str, part_root: str, seeds: list[int], balanced: bool, progress: mp.Queue
+) -> None:
     """Record `seeds` into the part dataset `part_root`; report every episode (or the failure) on `progress`."""
     from eval_envs import make_play_env
 
@@ -85,7 +104,7 @@ def _worker(env_name: str, repo_id: str, part_root: str, seeds: list[int], progr
     try:
         with PlayDatasetWriter(repo_id, part_root, play_features(env, env_name), fps=env.fps) as writer:
             for seed in seeds:
-                episode = play_episode(env, seed)
+                episode = play_episode(env, seed, balanced)
                 if episode is not None:
                     writer.add_episode(episode)
                 progress.put(("episode", 0 if episode is None else len(episode)))
@@ -120,6 +139,7 @@ def record_scripted(
     root: Path | str,
     seed: int = 0,
     workers: int = 1,
+    balanced: bool = True,
     show_progress: bool = True,
 ) -> RecordingResult:
     """Record `episodes` scripted-play episodes of `env_name` into a new LeRobotDataset at `root`."""
@@ -143,7 +163,7 @@ def record_scripted(
     procs = [
         ctx.Process(
             target=_worker,
-            args=(env_name, f"{repo_id}_part{k}", str(part_roots[k]), list(range(seed + a, seed + b)), progress),
+            args=(env_name, f"{repo_id}_part{k}", str(part_roots[k]), list(range(seed + a, seed + b)), balanced, progress),
             daemon=True,
         )
         for k, (a, b) in enumerate(zip(bounds[:-1], bounds[1:], strict=True))

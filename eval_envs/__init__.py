@@ -2,7 +2,8 @@
 
 Importing this package registers every world with gymnasium under the `plato/` namespace:
 
-    gymnasium.make("plato/Block2D-v0", render_mode="rgb_array")
+    gymnasium.make("plato/Block2D-v0", render_mode="rgb_array")            # play world (no goal)
+    gymnasium.make("plato/Block2DGoal-v0", task="push_left")               # goal-conditioned evaluation env
 
 `PLAY_ENVS` maps the short names used by the CLI (`--env block2d`) to the gym ids.
 """
@@ -19,10 +20,22 @@ PLAY_ENVS: dict[str, tuple[str, str]] = {
 }
 
 
+def goal_env_id(name: str) -> str:
+    """Gym id of the goal-conditioned evaluation env of play world `name` (e.g. plato/Block2DGoal-v0)."""
+    return PLAY_ENVS[name][0].replace("-v0", "Goal-v0")
+
+
 def _register() -> None:
-    for gym_id, entry_point in PLAY_ENVS.values():
+    for name, (gym_id, entry_point) in PLAY_ENVS.items():
         if gym_id not in gym.registry:
             gym.register(id=gym_id, entry_point=entry_point, disable_env_checker=True)
+        if goal_env_id(name) not in gym.registry:
+            gym.register(
+                id=goal_env_id(name),
+                entry_point="eval_envs.goal_eval:GoalConditionedEnv",
+                kwargs={"env_name": name},
+                disable_env_checker=True,
+            )
 
 
 _register()

@@ -52,13 +52,21 @@ class RecordScripted:
         p.add_argument("--root", required=True, help="new directory to write the dataset into")
         p.add_argument("--seed", type=int, default=0, help="episode i is generated from seed + i")
         p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel worker processes")
+        p.add_argument(
+            "--unbalanced",
+            action="store_true",
+            help="sample primitives as the reference code does (approach side first) instead of uniformly over the "
+            "primitive names allowed at each state",
+        )
 
     @staticmethod
     def run(args: argparse.Namespace, extra: list[str]) -> int:
         from dataset_builders.scripted_play import record_scripted
         from dataset_builders.summary import summarize
 
-        result = record_scripted(args.env, args.episodes, args.repo_id, args.root, args.seed, args.workers)
+        result = record_scripted(
+            args.env, args.episodes, args.repo_id, args.root, args.seed, args.workers, balanced=not args.unbalanced
+        )
         print(
             f"wrote {result.episodes} episodes, {result.frames} frames in {result.seconds:.1f} s "
             f"({result.frames / result.seconds:.0f} frames/s) to {result.root}"
