@@ -13,7 +13,11 @@ from eval_envs.block2d import primitives as prims
 from eval_envs.block2d.env import KP, Block2DEnv
 from eval_envs.block2d.success import SUCCESS_CRITERIA, circular_difference, success_score
 
-TRIES_PER_PRIMITIVE = 50
+#: Tries per primitive in the effect-rate test (seeds 1, 2, ... where the primitive is allowed: deterministic).
+#: Tip's true rate (~92 %) is the closest to the 90 % bar: 300 tries give it a standard error of ~1.6 %; the others
+#: (side-rotate ~97 %, pulls ~98-99 %, pushes and lift ~100 %) need fewer to stay clear of it.
+TRIES = {"tip": 300, "side_rotate": 150}
+DEFAULT_TRIES = 100
 
 
 @dataclass
@@ -30,7 +34,7 @@ def _run_goal_rollouts(name: str) -> list[Rollout]:
     env = Block2DEnv()
     rollouts: list[Rollout] = []
     seed = 0
-    while len(rollouts) < TRIES_PER_PRIMITIVE:
+    while len(rollouts) < TRIES.get(name, DEFAULT_TRIES):
         seed += 1
         obs, _ = env.reset(seed=seed)
         primitive = env.sample_primitive(np.random.default_rng(seed), name=name, retreat=False)
@@ -60,20 +64,10 @@ def _did_what_its_name_says(name: str, rollout: Rollout) -> bool:
     }[name]
 
 
-#: Minimum effect rates. Pushes, pulls and lift reach the brief's 90 %. Tip and side-rotate are the reference's
-#: mechanics, which fail by physics alone in a good share of the starts where the reference allows them (floor
-#: friction is 0.2 * 0.4 = 0.08: slow or low tip pushes slide the block instead of tipping it, tips into a wall
-#: closer than the block's height cannot complete, wide blocks pulled from afar slide instead of pivoting);
-#: measured on these seeds: tip 38/50, side_rotate 42/50 (the others: pushes 50/50, pulls 48-49/50, lift 50/50).
-MIN_EFFECT_RATE = {
-    "push_left": 0.9,
-    "push_right": 0.9,
-    "pull_left": 0.9,
-    "pull_right": 0.9,
-    "lift": 0.9,
-    "tip": 0.7,
-    "side_rotate": 0.8,
-}
+#: The project's requirement: every primitive has its named effect in >= 90 % of the tries. Measured on these
+#: seeds: pushes and lift 100/100, pulls 97/100 each, tip 274/300, side_rotate 145/150 (with the primitives module's
+#: two deviations; the reference's tip and side-rotate mechanics give 229/300 and 133/150 here, and fail this test).
+MIN_EFFECT_RATE = 0.9
 
 
 @pytest.mark.parametrize("name", Block2DEnv.primitive_names)
@@ -82,7 +76,7 @@ def test_each_primitive_does_what_its_name_says(name: str) -> None:
     successes = [_did_what_its_name_says(name, r) for r in rollouts]
     rate = float(np.mean(successes))
     failed_seeds = [r.seed for r, ok in zip(rollouts, successes) if not ok]
-    assert rate >= MIN_EFFECT_RATE[name], f"{name}: {rate:.0%} (failed seeds {failed_seeds})"
+    assert rate >= MIN_EFFECT_RATE, f"{name}: {rate:.1%} (failed seeds {failed_seeds})"
     assert all(r.steps <= prims.TIMEOUT_STEPS for r in rollouts)
 
 
@@ -152,6 +146,46 @@ def _reset_allowing(env: Block2DEnv, name: str, retreat: bool = True) -> prims.B
 
     _reset_where(env, allowed)
     return found[0]
+
+
+def test_tip_needs_room_to_fall() -> None:
+    """Tip is allowed only where the floor ahead of the block (towards the fall, up to the wall) is >= its height."""
+    env = Block2DEnv()
+    allowed = dropped = 0
+    for seed in range(1, 200):
+        env.reset(seed=seed)
+        left, right, top, bottom = env.block_bbox
+        height = top - bottom
+        if not (bottom < prims.ON_GROUND_HEIGHT and prims.TIPPABLE_ASPECT * (right - left) < height):
+            continue
+        for point in prims.approach_points(env):
+            if point.point[1] > top:
+                continue
+            falls_left = point.base_offset[0] > 0  # pushed from the right
+            room = left - prims.WALL_RADIUS if falls_left else prims.GRID_SIZE - prims.WALL_RADIUS - right
+            if room >= height:
+                allowed += "tip" in point.allowed
+            else:
+                assert "tip" not in point.allowed, (seed, point)
+                dropped += 1
+    assert allowed > 0 and dropped > 0  # both cases occur among these starts
+
+
+def test_side_rotate_grabs_from_the_near_half_of_the_range() -> None:
+    env = Block2DEnv()
+    offsets = []
+    for seed in range(1, 60):
+        env.reset(seed=seed)
+        primitive = env.sample_primitive(np.random.default_rng(seed), name="side_rotate")
+        if primitive is None:
+            continue
+        left, right, top, bottom = env.block_bbox
+        x_min, x_max = prims.side_rotate_offset_bounds(right - left, top - bottom)
+        assert primitive.offset[1] == 0.0
+        fraction = (abs(primitive.offset[0]) - x_min) / (x_max - x_min)
+        assert 0.0 <= fraction <= 0.5
+        offsets.append(fraction)
+    assert len(offsets) >= 20 and max(offsets) > 0.4  # the whole near half is drawn
 
 
 def test_wall_filter_drops_motions_into_a_wall() -> None:

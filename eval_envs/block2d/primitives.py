@@ -40,10 +40,26 @@ Deviations from the reference sampler, all forced by the primitive set being nam
   step, which releases the block); here the pull ends with its motion, so a lift goal has the block held;
 * the reference's unused draws (grab force, action noise) are not made.
 
+Deviations that make tip and side-rotate do what their names say (the project requires each primitive to have its
+named effect in >= 90 % of the tries from random starts where it is allowed; effect = |delta angle| > 45 degrees,
+retreat=False, fresh resets; the reference's mechanics reach only tip ~76 %, side-rotate ~90 %):
+
+* tip is allowed only where the free floor ahead of the block, in the push direction (where it falls) up to the
+  wall's surface, is at least the block's bbox height (`TIP_MIN_ROOM_HEIGHTS`): a block tipped towards a nearer
+  wall leans on it and cannot complete the fall. Together with the next item;
+* the tip offset scale (which sets the contact height (bbox height / 2) x scale above the centre, and the x
+  offset) is U(1.2, 1.3) instead of U(1.05, 1.3): with the floor friction of 0.2 x 0.4 = 0.08, pushes lower on the
+  side slide the block instead of tipping it. Both tip changes: 78.7 % -> 92.7 % (150 resets, previous
+  measurement); 76.2 % -> 92.2 % (1000 tries from seed 500001); 92.6 % over 6000 tries from other seeds. The
+  remaining failures are mostly blocks barely taller than the 1.3 aspect limit, which slide rather than fall;
+* side-rotate draws |x offset| from the lower half [x_min, (x_min + x_max) / 2] of the reference's range
+  (`SIDE_ROTATE_OFFSET_FRACTION`), still re-clipped to [x_min, x_max] at reach time: a wide block grabbed from the
+  far end of the range is dragged along instead of pivoting on its bottom corner. 88 % -> 94.7 % (150 resets,
+  previous measurement); 91.2 % -> 97.9 % (1000 tries from seed 500001).
+
 Known behaviour of the reference mechanics (kept): a reach can bump the block on its way (the approach ray is
-checked for the ego centre only); floor friction is 0.2 x 0.4 = 0.08, so slow or low tip pushes slide the block
-instead of tipping it, tips towards a nearby wall cannot complete, and side-rotates of wide blocks grabbed from
-afar drag the block instead of pivoting it (tip ~75 %, side-rotate ~85 % effective from fresh resets).
+checked for the ego centre only), which makes 1-2 % of pull_left / pull_right tries fail (pulls ~98-99 %, pushes
+and lift ~100 % effective from fresh resets).
 """
 
 from __future__ import annotations
@@ -56,7 +72,7 @@ import numpy as np
 import pymunk
 
 from eval_envs.base import Primitive
-from eval_envs.block2d.env import CONTROL_DT, EGO_SIZE, GRID_SIZE, KP, NOMINAL_BLOCK_SIZE
+from eval_envs.block2d.env import CONTROL_DT, EGO_SIZE, GRID_SIZE, KP, NOMINAL_BLOCK_SIZE, WALL_RADIUS
 
 if TYPE_CHECKING:
     from eval_envs.block2d.env import Block2DEnv
@@ -82,7 +98,7 @@ PUSH_STEPS = (5, 15)
 PULL_STEPS = (5, 15)
 PULL_TOLERANCE = (0.03, 0.1)
 LIFT_RETREAT_MIN_OFFSET_Y = 5.0  # pulls with offset_y above this get a random retreat x perturbation
-TIP_OFFSET_SCALE = (1.05, 1.3)
+TIP_OFFSET_SCALE = (1.2, 1.3)  # deviation: the reference draws U(1.05, 1.3) (see the module docstring)
 TIP_PUSH_STEPS = (10, 15)
 SIDE_ROTATE_TOLERANCE = 0.04
 SIDE_ROTATE_UP_MARGIN = (40.0, 60.0)
@@ -90,12 +106,16 @@ SIDE_ROTATE_UP_SPEED_UNIT = 75.0  # sets the number of lift steps (the actual up
 SIDE_ROTATE_DOWN_SPEED = 80.0  # down_speed_scale is not sampled for side-rotate in the reference (default 1)
 SIDE_ROTATE_DOWN_FRACTION = 0.5
 SIDE_ROTATE_SETTLE_STEPS = 5
+#: Deviation: |x offset| is drawn from this fraction of [x_min, x_max] nearest the block (the reference: all of it).
+SIDE_ROTATE_OFFSET_FRACTION = 0.5
 
 # Flags and wall filter (plato_reference.md §2.1)
 ON_GROUND_HEIGHT = 20.0
 TIPPABLE_ASPECT = 1.3
 WALL_MARGIN = 5.0
 WEDGE_MARGIN = 15.0
+#: Deviation: a tip needs at least this many block heights of free floor ahead of the block, up to the wall.
+TIP_MIN_ROOM_HEIGHTS = 1.0
 
 # Stages
 REACH, MOTION, WAIT, DOWN, RETREAT, DONE = "reach", "motion", "wait", "down", "retreat", "done"
@@ -244,8 +264,8 @@ class PushPrimitive(Block2DPrimitive):
 class TipPrimitive(PushPrimitive):
     """tip: a push high on the side of a tall grounded block, horizontally, so that it falls over.
 
-    The offset is (approach x offset, bbox height / 2) x U(1.05, 1.3), the push has its y motion zeroed and lasts
-    randint(10, 15) + 1 steps; otherwise as PushPrimitive.
+    The offset is (approach x offset, bbox height / 2) x U(1.2, 1.3) (the reference: U(1.05, 1.3); see the module
+    docstring), the push has its y motion zeroed and lasts randint(10, 15) + 1 steps; otherwise as PushPrimitive.
     """
 
     def __init__(self, **kwargs) -> None:
@@ -297,7 +317,8 @@ def side_rotate_offset_bounds(width: float, height: float) -> tuple[float, float
 class SideRotatePrimitive(Block2DPrimitive):
     """side_rotate: grab a grounded block from the side and move straight up, so it pivots on its bottom corner.
 
-    reach   -> to block + (+-|x offset|, 0) (tolerance 0.04), |x offset| re-clipped each step to the live bbox;
+    reach   -> to block + (+-|x offset|, 0) (tolerance 0.04), |x offset| ~ U(x_min, (x_min + x_max) / 2) (the
+               reference: U(x_min, x_max); see the module docstring), re-clipped each step to the live bbox's range;
     motion  -> grab on, v = (0, speed_scale * |x offset|) for pull_steps + 1 steps, where
                pull_steps = int(up_distance / (speed_scale * 75) / dt), up_distance = max(w, h) + U(40, 60);
     down    -> grab off, v = (0, -80) for int(0.5 * up_distance / 80 / dt) steps, then SIDE_ROTATE_SETTLE_STEPS + 1
@@ -352,7 +373,7 @@ def _bb(bbox: tuple[float, float, float, float]) -> pymunk.BB:
 def approach_points(env: Block2DEnv) -> list[ApproachPoint]:
     """The reference's candidate points (right, left, top, bottom of the block bbox, offset by half the ego and
     half the bbox), kept if the straight segment from the ego centre misses the bbox and the point is in the grid;
-    each with its allowed primitives (flags, wall filter, and only names of the set)."""
+    each with its allowed primitives (flags, wall filter, the tip's room rule, and only names of the set)."""
     block_bb, ego_bb = _bb(env.block_bbox), _bb(env.ego_bbox)
     bx, by = env.block_position
     ego_half_w = 0.5 * abs(ego_bb.left - ego_bb.right)
@@ -395,7 +416,9 @@ def _allowed_primitives(
     pull_direction = quantised_direction(ox, oy)
     if pull_direction != "down":  # pull_down is not in the set
         candidates.append(("lift" if pull_direction == "up" else f"pull_{pull_direction}", ox))
-    if on_ground and not above_top and tippable:
+    if on_ground and not above_top and tippable and _tip_room(block_bb, -ox) >= TIP_MIN_ROOM_HEIGHTS * (
+        block_bb.top - block_bb.bottom
+    ):
         candidates.append(("tip", -ox))
     if on_ground and not above_top:
         candidates.append(("side_rotate", 0.0))
@@ -412,6 +435,13 @@ def _allowed_primitives(
         for name, direction_x in candidates
         if not (left_blocked and direction_x < 0) and not (right_blocked and direction_x > 0)
     )
+
+
+def _tip_room(block_bb: pymunk.BB, direction_x: float) -> float:
+    """Free floor ahead of the block in the tip's push direction (where it falls), up to the wall's surface."""
+    if direction_x < 0:
+        return block_bb.left - WALL_RADIUS
+    return GRID_SIZE - WALL_RADIUS - block_bb.right
 
 
 def sample_primitive(
@@ -482,7 +512,8 @@ def _build_primitive(
         pull_steps = int((up_distance / (speed_scale * SIDE_ROTATE_UP_SPEED_UNIT)) / CONTROL_DT)
         down_steps = int((SIDE_ROTATE_DOWN_FRACTION * up_distance / SIDE_ROTATE_DOWN_SPEED) / CONTROL_DT)
         x_min, x_max = side_rotate_offset_bounds(width, height)
-        side_offset = (math.copysign(rng.uniform(x_min, x_max), offset[0]), 0.0)
+        x_high = x_min + SIDE_ROTATE_OFFSET_FRACTION * (x_max - x_min)
+        side_offset = (math.copysign(rng.uniform(x_min, x_high), offset[0]), 0.0)
         return SideRotatePrimitive(
             offset=side_offset,
             retreat_direction=tuple(retreat_direction),
