@@ -11,12 +11,13 @@ and `observation.goal`.
 from __future__ import annotations
 
 import importlib
+from functools import partial
 from dataclasses import dataclass, field
 
 import gymnasium as gym
 from lerobot.configs import FeatureType, PolicyFeature
 from lerobot.envs.configs import EnvConfig
-from lerobot.envs.utils import freeze_after_episode_end
+from lerobot.envs.utils import _LazyAsyncVectorEnv, freeze_after_episode_end
 
 from eval_envs import PLAY_ENVS
 from eval_envs.goal_eval import EXTRA_STEPS, GoalConditionedEnv
@@ -38,6 +39,9 @@ class PlatoEnvConfig(EnvConfig):
         fps: control rate (10 Hz in every world).
         extra_steps: steps allowed beyond the length of the scripted goal rollout (50 in the paper).
         render_mode: "rgb_array" so that lerobot-eval can write videos (the goal is drawn).
+        async_envs: run the sub-envs in worker processes when lerobot-eval asks for async envs
+            (`--eval.use_async_envs`, LeRobot's default). Off for Block2D, whose physics is cheaper than the
+            inter-process round trip; on for the pybullet worlds. Only one primitive's workers live at a time.
     """
 
     env_name = "block2d"  # class attribute, not a CLI field
@@ -45,6 +49,7 @@ class PlatoEnvConfig(EnvConfig):
     fps: int = 10
     extra_steps: int = EXTRA_STEPS
     render_mode: str = "rgb_array"
+    async_envs: bool = False
     features: dict[str, PolicyFeature] = field(default_factory=dict)
     features_map: dict[str, str] = field(
         default_factory=lambda: {
@@ -78,19 +83,19 @@ class PlatoEnvConfig(EnvConfig):
     def gym_kwargs(self) -> dict:
         return {"env_name": self.env_name, "render_mode": self.render_mode, "extra_steps": self.extra_steps}
 
-    def make_env(self, task: str) -> gym.Env:
-        return GoalConditionedEnv(task=task, **self.gym_kwargs)
-
     def create_envs(self, n_envs: int, use_async_envs: bool = False) -> dict[str, dict[int, gym.vector.VectorEnv]]:
         """{primitive: {0: VectorEnv of n_envs goal-conditioned envs}}; finished sub-envs stop stepping."""
-        vector_cls = gym.vector.AsyncVectorEnv if use_async_envs and n_envs > 1 else gym.vector.SyncVectorEnv
-        extra = {"context": "forkserver"} if vector_cls is gym.vector.AsyncVectorEnv else {}
+        use_async = use_async_envs and self.async_envs and n_envs > 1
         envs = {}
         for task in self.tasks:
-            factory = freeze_after_episode_end(lambda task=task: self.make_env(task))
-            envs[task] = {
-                0: vector_cls([factory] * n_envs, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP, **extra)
-            }
+            factory = partial(GoalConditionedEnv, task=task, **self.gym_kwargs)
+            if use_async:  # LeRobot's lazy wrapper: workers are started when the primitive's turn comes
+                vec = _LazyAsyncVectorEnv([factory] * n_envs)
+            else:
+                vec = gym.vector.SyncVectorEnv(
+                    [freeze_after_episode_end(factory)] * n_envs, autoreset_mode=gym.vector.AutoresetMode.NEXT_STEP
+                )
+            envs[task] = {0: vec}
         return envs
 
 
@@ -108,6 +113,7 @@ class PlatoBlock3DFlatEnvConfig(PlatoEnvConfig):
     """Block3D-Flat (pybullet, Franka Panda): pushes in four directions and top rotations."""
 
     env_name = "block3d_flat"
+    async_envs: bool = True
 
 
 @EnvConfig.register_subclass("plato_block3d_platforms")
@@ -116,6 +122,7 @@ class PlatoBlock3DPlatformsEnvConfig(PlatoEnvConfig):
     """Block3D-Platforms: pushes and lift-and-place onto the edge platforms."""
 
     env_name = "block3d_platforms"
+    async_envs: bool = True
 
 
 @EnvConfig.register_subclass("plato_mug3d_platforms")
@@ -124,6 +131,7 @@ class PlatoMug3DPlatformsEnvConfig(PlatoEnvConfig):
     """Mug3D-Platforms: pushes, mug rotations and lift-and-place of a mug."""
 
     env_name = "mug3d_platforms"
+    async_envs: bool = True
 
 
 @EnvConfig.register_subclass("plato_playroom3d")
@@ -132,6 +140,7 @@ class PlatoPlayroom3DEnvConfig(PlatoEnvConfig):
     """Playroom3D: block, drawer, cabinet door and buttons."""
 
     env_name = "playroom3d"
+    async_envs: bool = True
 
 
 __all__ = [
