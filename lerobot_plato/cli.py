@@ -141,6 +141,66 @@ class Push:
         return 0
 
 
+@command("teleop", "record human play with the keyboard into a LeRobotDataset (pygame window)")
+class Teleop:
+    @staticmethod
+    def add_arguments(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--env", required=True, choices=_env_names(), help="play world")
+        p.add_argument("--repo-id", required=True, help="dataset repo id, e.g. local/block2d_human")
+        p.add_argument("--root", required=True, help="new dataset directory (or an existing one with --resume)")
+        p.add_argument("--resume", action="store_true", help="append episodes to the existing dataset at --root")
+        p.add_argument("--fps", type=int, default=None, help="dataset fps = control rate (default and only "
+                       "accepted value: the env's, 10)")
+        p.add_argument("--max-episode-seconds", type=float, default=None,
+                       help="save the episode automatically after this much recorded time")
+        p.add_argument("--seed", type=int, default=None, help="seed of the first reset (default: random)")
+        p.epilog = ("Keys (Block2D): arrows move the ego target, g toggles the tether, Shift (held) is faster, "
+                    "Enter/s saves the episode, Backspace/d discards it, Esc quits (the episode in progress is "
+                    "discarded). See docs/teleop.md.")
+
+    @staticmethod
+    def run(args: argparse.Namespace, extra: list[str]) -> int:
+        from dataset_builders.teleop import run_teleop
+
+        try:
+            result = run_teleop(args.env, args.repo_id, args.root, resume=args.resume, fps=args.fps,
+                                max_episode_seconds=args.max_episode_seconds, seed=args.seed)
+        except (OSError, ValueError) as e:  # refused --root / --resume / --fps, with the reason
+            print(f"lerobot-plato teleop: {e}", file=sys.stderr)
+            return 2
+        how = "interrupted; " if result.interrupted else ""
+        if result.dataset_episodes == 0:
+            print(f"{how}no episode saved; nothing was written to {result.root}")
+            return 0
+        print(f"{how}saved {result.episodes} episodes ({result.frames} frames) this session, discarded "
+              f"{result.discarded}; {result.root} holds {result.dataset_episodes} episodes")
+        return 0
+
+
+@command("merge", "merge play datasets of the same env (e.g. scripted + human play) into a new LeRobotDataset")
+class Merge:
+    @staticmethod
+    def add_arguments(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--roots", required=True, nargs="+", help="dataset directories to merge, in order")
+        p.add_argument("--repo-id", required=True, help="repo id of the merged dataset, e.g. local/block2d_mixed")
+        p.add_argument("--root", required=True, help="new directory to write the merged dataset into")
+
+    @staticmethod
+    def run(args: argparse.Namespace, extra: list[str]) -> int:
+        from dataset_builders.merge import merge_play_datasets
+        from dataset_builders.summary import summarize
+
+        try:
+            result = merge_play_datasets(args.roots, args.repo_id, args.root)
+        except (OSError, ValueError) as e:  # missing / mismatched sources, existing --root
+            print(f"lerobot-plato merge: {e}", file=sys.stderr)
+            return 2
+        print(f"merged {len(result.sources)} datasets: {result.episodes} episodes, {result.frames} frames -> "
+              f"{result.root}")
+        print(summarize(result.root).format())
+        return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="lerobot-plato", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter

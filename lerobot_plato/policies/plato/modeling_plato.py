@@ -45,8 +45,9 @@ class PlatoModel(LatentPlanModel):
             interaction.state[:, 0], self.noisy_objects(interaction.environment_state[:, 0]), sample.goal
         )
         z = posterior.rsample()
-        mae_interaction = self.decode(interaction, sample.goal, z)
-        mae_pre = self.decode(pre, sample.pre_interaction_goal, z)
+        mae_interaction, mae_pre = self.decode(
+            [interaction, pre], [sample.goal, sample.pre_interaction_goal], z
+        )
         kl = kl_divergence(posterior, prior)
         per_sample = mae_interaction + self.config.beta * kl + self.config.pre_interaction_weight * mae_pre
         loss = weighted_mean(per_sample, sample.weight)

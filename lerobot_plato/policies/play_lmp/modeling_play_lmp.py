@@ -63,15 +63,30 @@ class LatentPlanModel(nn.Module, abc.ABC):
         frames = [torch.cat([w.state, self.noisy_objects(w.environment_state)], dim=-1) for w in windows]
         return self.posterior(torch.cat(frames, dim=1))
 
-    def decode(self, window: Trajectory, goal: Tensor, z: Tensor) -> Tensor:
-        """Per-sample action MAE of the policy on the first H-1 frames of `window` given `goal` and `z`: (B,)."""
-        steps = window.action.shape[1] - 1
-        per_step = [goal[:, None].expand(-1, steps, -1), z[:, None].expand(-1, steps, -1)]
+    def decode(self, windows: list[Trajectory], goals: list[Tensor], z: Tensor) -> list[Tensor]:
+        """Per-sample action MAE (B,) of the policy on the first H-1 frames of each window, given its goal and z.
+
+        All windows go through the policy GRU as one batch (PLATO decodes tau(i) and tau(-) with the same z).
+        """
+        steps = windows[0].action.shape[1] - 1
         inputs = torch.cat(
-            [window.state[:, :steps], self.noisy_objects(window.environment_state[:, :steps]), *per_step], dim=-1
+            [
+                torch.cat(
+                    [
+                        w.state[:, :steps],
+                        self.noisy_objects(w.environment_state[:, :steps]),
+                        g[:, None].expand(-1, steps, -1),
+                        z[:, None].expand(-1, steps, -1),
+                    ],
+                    dim=-1,
+                )
+                for w, g in zip(windows, goals, strict=True)
+            ]
         )
         predicted, _ = self.policy(inputs)
-        return masked_mae(predicted, window.action[:, :steps], window.valid[:, :steps])
+        targets = torch.cat([w.action[:, :steps] for w in windows])
+        valid = torch.cat([w.valid[:, :steps] for w in windows])
+        return list(masked_mae(predicted, targets, valid).split(z.shape[0]))
 
 
 class PlayLmpModel(LatentPlanModel):
@@ -86,7 +101,7 @@ class PlayLmpModel(LatentPlanModel):
         posterior = self.encode(w)
         prior = self.prior_distribution(w.state[:, 0], self.noisy_objects(w.environment_state[:, 0]), sample.goal)
         z = posterior.rsample()
-        mae = self.decode(w, sample.goal, z)
+        (mae,) = self.decode([w], [sample.goal], z)
         kl = kl_divergence(posterior, prior)
         loss = weighted_mean(mae + self.config.beta * kl, sample.weight)
         return loss, {
