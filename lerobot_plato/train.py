@@ -233,22 +233,11 @@ def train(cfg: TrainConfig, show_progress: bool = True) -> Path:
             sums, count, data_time, step_time, window_start = {}, 0, 0.0, 0.0, time.perf_counter()
         bar.update(1)
         if (step % cfg.save_freq == 0 or step == cfg.steps) and accelerator.is_main_process:
-            unwrapped.dataset_summary = _dataset_summary(table, repo_id)
             save_checkpoint(run_dir, step, cfg.steps, unwrapped, preprocessor, postprocessor, optimizer, cfg)
         accelerator.wait_for_everyone()
     bar.close()
     log_file.close()
     return run_dir / "checkpoints" / "last" / "pretrained_model"
-
-
-def _dataset_summary(table: PlayTable, repo_id: str) -> dict:
-    return {
-        "repo_id": repo_id,
-        "root": str(table.root),
-        "episodes": table.num_episodes,
-        "frames": table.num_frames,
-        "hours": round(table.num_frames / table.fps / 3600.0, 2),
-    }
 
 
 def load_train_log(run_dir: Path | str) -> dict[str, np.ndarray]:

@@ -20,6 +20,7 @@ import torch
 from lerobot.policies.pretrained import PreTrainedPolicy
 from torch import Tensor
 
+from lerobot_plato.model_card import write_model_card
 from lerobot_plato.policies.common.config import ACTION, ENV_STATE, GOAL, STATE, PlayPolicyConfig
 
 
@@ -84,6 +85,20 @@ def window_sample_from_batch(batch: dict[str, Tensor]) -> WindowSample:
     return WindowSample(window=window, goal=batch[ENV_STATE][:, -1])
 
 
+def dataset_summary(meta) -> dict:
+    """Facts about the training dataset for the model card, from LeRobot's dataset metadata."""
+    from dataset_builders.schema import dataset_env_name
+
+    return {
+        "env": dataset_env_name(meta.features) or "unknown",
+        "repo_id": meta.repo_id,
+        "episodes": meta.total_episodes,
+        "frames": meta.total_frames,
+        "hours": round(meta.total_frames / meta.fps / 3600.0, 2),
+        "fps": meta.fps,
+    }
+
+
 class PlayPolicy(PreTrainedPolicy):
     """`select_action` holds the latent plan for T = `replan_horizon` steps and resets the GRU at the same moments."""
 
@@ -96,7 +111,14 @@ class PlayPolicy(PreTrainedPolicy):
         config.validate_features()
         self.config = config
         self.model = self.build_model(config)
+        #: what the model card says about the training data (a plain attribute: never saved in the weights)
+        self.dataset_summary: dict | None = dataset_summary(dataset_meta) if dataset_meta is not None else None
         self.reset()
+
+    def _save_pretrained(self, save_directory, state_dict=None) -> None:
+        """LeRobot's config + weights, plus a filled model card (README.md)."""
+        super()._save_pretrained(save_directory, state_dict=state_dict)
+        write_model_card(save_directory, self.config, self.dataset_summary)
 
     @abc.abstractmethod
     def build_model(self, config: PlayPolicyConfig) -> torch.nn.Module:
