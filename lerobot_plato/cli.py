@@ -108,6 +108,81 @@ class Train:
         return 0
 
 
+def _floats(text: str) -> list[float]:
+    return [float(v) for v in text.split(",") if v]
+
+
+@command("benchmark", "reproduce the paper's results table: play data, 3 methods x seeds, lerobot-eval, report")
+class Benchmark:
+    @staticmethod
+    def add_arguments(p: argparse.ArgumentParser) -> None:
+        from lerobot_plato.benchmark import BenchmarkConfig
+
+        d = BenchmarkConfig()
+        p.add_argument("--env", default=d.env, choices=_env_names())
+        p.add_argument("--dataset", default=None, help="reuse this play dataset instead of recording one")
+        p.add_argument("--episodes", type=int, default=d.episodes, help="play episodes to record (2350 ~ 15 h)")
+        p.add_argument("--methods", default=",".join(d.methods),
+                       help="comma-separated: plato, play_lmp, play_gcbc, plato_pre, plato_r")
+        p.add_argument("--seeds", default=",".join(map(str, d.seeds)))
+        p.add_argument("--steps", type=int, default=d.steps)
+        p.add_argument("--batch-size", type=int, default=d.batch_size)
+        p.add_argument("--eval-episodes", type=int, default=d.eval_episodes, help="per primitive")
+        p.add_argument("--eval-batch-size", type=int, default=d.eval_batch_size)
+        p.add_argument("--false-contact", default="", help="e.g. 0.04,0.08,0.12 for the PLATO-FC rows")
+        p.add_argument("--object-noise", type=float, default=0.0, help="object-state noise augmentation std")
+        p.add_argument("--run-dir", default=None, help="default bench/runs/<env>")
+        p.add_argument("--report-dir", default=None, help="default bench/reports/<env>")
+        p.add_argument("--checkpoints-dir", default=None, help="default bench/checkpoints/<env>; 'none' to skip")
+        p.add_argument("--workers", type=int, default=d.workers)
+        p.add_argument("--device", default=None)
+
+    @staticmethod
+    def run(args: argparse.Namespace, policy_args: list[str]) -> int:
+        from pathlib import Path
+
+        from lerobot_plato.benchmark import BenchmarkConfig, run_benchmark
+
+        ckpts = args.checkpoints_dir or f"bench/checkpoints/{args.env}"
+        cfg = BenchmarkConfig(
+            env=args.env, run_dir=Path(args.run_dir or f"bench/runs/{args.env}"),
+            report_dir=Path(args.report_dir or f"bench/reports/{args.env}"),
+            checkpoints_dir=None if ckpts == "none" else Path(ckpts),
+            dataset=Path(args.dataset) if args.dataset else None, episodes=args.episodes,
+            methods=[m for m in args.methods.split(",") if m], seeds=[int(s) for s in args.seeds.split(",") if s],
+            steps=args.steps, batch_size=args.batch_size, eval_episodes=args.eval_episodes,
+            eval_batch_size=args.eval_batch_size, false_contact=_floats(args.false_contact),
+            object_noise=args.object_noise, workers=args.workers, device=args.device,
+        )
+        print(f"report: {run_benchmark(cfg)}")
+        return 0
+
+
+@command("demo", "the main job: play data -> PLATO and Play-LMP training -> lerobot-eval -> report (~10 min, CPU)")
+class Demo:
+    @staticmethod
+    def add_arguments(p: argparse.ArgumentParser) -> None:
+        from lerobot_plato.demo import DemoConfig
+
+        d = DemoConfig()
+        p.add_argument("--output-dir", default=str(d.output_dir))
+        p.add_argument("--episodes", type=int, default=d.episodes)
+        p.add_argument("--steps", type=int, default=d.steps)
+        p.add_argument("--eval-episodes", type=int, default=d.eval_episodes, help="per primitive")
+        p.add_argument("--workers", type=int, default=d.workers)
+
+    @staticmethod
+    def run(args: argparse.Namespace, policy_args: list[str]) -> int:
+        from pathlib import Path
+
+        from lerobot_plato.demo import DemoConfig, run_demo
+
+        report = run_demo(DemoConfig(output_dir=Path(args.output_dir), episodes=args.episodes, steps=args.steps,
+                                     eval_episodes=args.eval_episodes, workers=args.workers))
+        print(f"report: {report}")
+        return 0
+
+
 @command("info", "summarise a play dataset")
 class Info:
     @staticmethod

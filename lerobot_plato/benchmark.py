@@ -1,0 +1,347 @@
+"""`lerobot-plato benchmark`: the paper's results table, reproduced end to end with this project's own numbers.
+
+1. generate scripted play (or reuse `--dataset`);
+2. train every method x seed with the fast trainer (`lerobot_plato.train`);
+3. score every checkpoint with LeRobot's own `lerobot-eval` on `--env.task=all` (N episodes per primitive);
+4. write a markdown report: mean(std-err) over seeds per primitive beside the paper's numbers, with dataset size,
+   steps, wall time and machine; training curves; the best checkpoint of each method is copied (with a filled
+   model card) to `bench/checkpoints/<env>/<method>/`.
+
+Every stage is resumable: finished training runs and evaluations found in the run directory are reused.
+Ablations through the same command: `--methods plato_pre,plato_r` (Table 2's PLATO-PRE and PLATO-R rows),
+`--false-contact 0.04,0.08,0.12` (Table 3), `--object-noise STD` (the object-state noise augmentation the paper
+uses for sim-to-real transfer; the real robot is out of reach here, so these rows show its cost in simulation).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+# Paper Table 2 (scripted play) and Table 3, Block2D, success in %: (mean, std-err) over 3 seeds.
+PAPER_BLOCK2D = {
+    "play_gcbc": [(74.4, 4.4), (84.5, 2.9), (30.0, 4.8), (18.6, 3.4), (47.8, 2.6), (72.8, 3.8), (37.3, 1.0)],
+    "play_lmp": [(87.5, 1.5), (89.9, 1.0), (36.5, 8.5), (17.9, 4.0), (42.0, 2.6), (81.0, 2.0), (29.0, 2.7)],
+    "plato_r": [(83.9, 4.0), (86.6, 6.12), (25.4, 4.5), (38.1, 0.5), (50.2, 4.0), (79.4, 2.6), (44.2, 2.7)],
+    "plato_pre": [(95.9, 1.9), (95.7, 1.0), (66.0, 11.9), (67.1, 7.4), (80.9, 7.1), (84.3, 1.6), (59.0, 0.9)],
+    "plato": [(99.1, 0.5), (98.8, 1.2), (69.0, 3.8), (81.4, 3.0), (71.5, 2.3), (86.9, 3.6), (73.8, 1.0)],
+    "plato_fc4": [(100, None), (95.9, None), (61.3, None), (57.0, None), (78.4, None), (93.0, None), (68.3, None)],
+    "plato_fc8": [(97.0, None), (96.7, None), (35.0, None), (65.6, None), (80.4, None), (95.6, None), (48.7, None)],
+    "plato_fc12": [(94.8, None), (100, None), (61.5, None), (10.1, None), (60.8, None), (92.3, None), (63.6, None)],
+}
+PAPER_COLUMNS = ["push_left", "push_right", "pull_left", "pull_right", "lift", "tip", "side_rotate"]
+PAPER = {"block2d": PAPER_BLOCK2D}
+
+#: method name -> (policy type, extra --policy.* arguments)
+METHODS: dict[str, tuple[str, list[str]]] = {
+    "plato": ("plato", []),
+    "plato_pre": ("plato", ["--policy.posterior_includes_pre_interaction=true"]),
+    "plato_r": ("plato", ["--policy.prior_includes_proprio=true"]),
+    "play_lmp": ("play_lmp", []),
+    "play_gcbc": ("play_gcbc", []),
+}
+LABELS = {"plato": "PLATO", "plato_pre": "PLATO-PRE", "plato_r": "PLATO-R", "play_lmp": "Play-LMP",
+          "play_gcbc": "Play-GCBC"}
+
+
+@dataclass
+class BenchmarkConfig:
+    """Options of `lerobot-plato benchmark`.
+
+    Attributes:
+        env: play world.
+        run_dir: where datasets, runs and evaluations go (large; not committed).
+        report_dir: where the report (markdown + plots) is written (committed).
+        checkpoints_dir: where the best checkpoint of each method is copied (None: not copied).
+        dataset: an existing play dataset to reuse (otherwise one is recorded into run_dir).
+        episodes: play episodes to record (2350 ~ 15 h of Block2D play, the paper's amount).
+        methods: methods to train (keys of METHODS).
+        seeds: training seeds per method.
+        steps, batch_size: fast-trainer budget per run.
+        eval_episodes: lerobot-eval episodes per primitive.
+        eval_batch_size: vector-env size of lerobot-eval.
+        false_contact: fractions of fake interactions for PLATO-FC rows (one seed each, as in the paper).
+        object_noise: std (in units of the dataset's per-dimension object-state std) of the Gaussian noise added to
+            the object-state inputs during training (the paper's augmentation for sim-to-real transfer, BlockReal);
+            adds PLATO and Play-LMP rows "_noise" (one seed), evaluated in simulation like the others.
+        workers: processes for the dataset recording.
+        device: training device (None: CUDA if available).
+    """
+
+    env: str = "block2d"
+    run_dir: Path = Path("bench/runs/block2d")
+    report_dir: Path = Path("bench/reports/block2d")
+    checkpoints_dir: Path | None = Path("bench/checkpoints/block2d")
+    dataset: Path | None = None
+    episodes: int = 2350
+    methods: list[str] = field(default_factory=lambda: ["plato", "play_lmp", "play_gcbc"])
+    seeds: list[int] = field(default_factory=lambda: [0, 1, 2])
+    steps: int = 8000
+    batch_size: int = 256
+    eval_episodes: int = 100
+    eval_batch_size: int = 50
+    false_contact: list[float] = field(default_factory=list)
+    object_noise: float = 0.0
+    workers: int = 2
+    device: str | None = None
+
+    def __post_init__(self) -> None:
+        unknown = [m for m in self.methods if m not in METHODS]
+        if unknown:
+            raise ValueError(f"unknown --methods {unknown}; expected some of {sorted(METHODS)}")
+
+
+@dataclass
+class Run:
+    """One training run and its evaluation."""
+
+    name: str  # row of the table, e.g. "plato", "plato_fc8"
+    policy_type: str
+    seed: int
+    policy_args: list[str]
+    dataset: Path
+
+    @property
+    def key(self) -> str:
+        return f"{self.name}_seed{self.seed}"
+
+
+def _python_bin(name: str) -> str:
+    return str(Path(sys.executable).with_name(name))
+
+
+def record_dataset(cfg: BenchmarkConfig) -> Path:
+    from dataset_builders.scripted_play import record_scripted
+
+    if cfg.dataset is not None:
+        return cfg.dataset
+    root = cfg.run_dir / "data" / "play"
+    if not (root / "meta" / "info.json").exists():
+        shutil.rmtree(root, ignore_errors=True)
+        record_scripted(cfg.env, cfg.episodes, f"local/{cfg.env}_play", root, seed=0, workers=cfg.workers)
+    return root
+
+
+def plan_runs(cfg: BenchmarkConfig, dataset: Path) -> list[Run]:
+    from dataset_builders.false_contact import add_false_contacts
+
+    runs = []
+    for method in cfg.methods:
+        policy_type, args = METHODS[method]
+        runs += [Run(method, policy_type, seed, args, dataset) for seed in cfg.seeds]
+    for fraction in cfg.false_contact:
+        name = f"plato_fc{round(fraction * 100)}"
+        root = cfg.run_dir / "data" / name
+        if not (root / "meta" / "info.json").exists():
+            shutil.rmtree(root, ignore_errors=True)
+            add_false_contacts(dataset, root, fraction, seed=0, repo_id=f"local/{name}")
+        runs.append(Run(name, "plato", cfg.seeds[0], [], root))
+    if cfg.object_noise > 0:
+        noise = [f"--policy.object_state_noise_std={cfg.object_noise}"]
+        for method in ("plato", "play_lmp"):
+            runs.append(Run(f"{method}_noise", method, cfg.seeds[0], noise, dataset))
+    return runs
+
+
+def train_run(cfg: BenchmarkConfig, run: Run) -> tuple[Path, float]:
+    """Train (or reuse) one run; returns its final pretrained_model and the wall time of its training."""
+    from lerobot_plato.train import TrainConfig, train
+
+    out = cfg.run_dir / "runs" / run.key
+    done = out / "done.json"
+    if done.exists():
+        return out / "checkpoints" / "last" / "pretrained_model", json.loads(done.read_text())["seconds"]
+    shutil.rmtree(out, ignore_errors=True)
+    start = time.perf_counter()
+    train_cfg = TrainConfig(
+        policy=run.policy_type, dataset=run.dataset, output_dir=out, steps=cfg.steps, batch_size=cfg.batch_size,
+        seed=run.seed, log_freq=max(cfg.steps // 100, 1), save_freq=cfg.steps, device=cfg.device,
+        policy_args=run.policy_args,
+    )
+    checkpoint = train(train_cfg)
+    seconds = time.perf_counter() - start
+    done.write_text(json.dumps({"seconds": seconds}))
+    return checkpoint, seconds
+
+
+def evaluate(checkpoint: Path, env: str, n_episodes: int, batch_size: int, output_dir: Path,
+             extra_args: list[str] = (), seed: int = 100_000) -> dict:
+    """Score a checkpoint with `lerobot-eval` on every primitive; returns {"success": {primitive: %}, ...}."""
+    info_path = output_dir / "eval_info.json"
+    if not info_path.exists():
+        shutil.rmtree(output_dir, ignore_errors=True)
+        cmd = [
+            _python_bin("lerobot-eval"), f"--policy.path={checkpoint}", "--policy.device=cpu",
+            f"--env.type=plato_{env}", "--env.task=all", f"--eval.n_episodes={n_episodes}",
+            f"--eval.batch_size={min(batch_size, n_episodes)}", f"--seed={seed}", f"--output_dir={output_dir}",
+            *extra_args,
+        ]
+        env_vars = {**os.environ, "HF_HUB_OFFLINE": "1"}
+        result = subprocess.run(cmd, capture_output=True, text=True, env=env_vars)
+        if result.returncode != 0:
+            raise RuntimeError(f"lerobot-eval failed for {checkpoint}:\n{result.stderr[-4000:]}")
+    info = json.loads(info_path.read_text())
+    return {
+        "success": {group: float(v["pc_success"]) for group, v in info["per_group"].items()},
+        "overall": float(info["overall"]["pc_success"]),
+        "eval_s": float(info["overall"].get("eval_s", 0.0)),
+    }
+
+
+def _mean_stderr(values: list[float]) -> tuple[float, float | None]:
+    if len(values) == 1:
+        return values[0], None
+    return float(np.mean(values)), float(np.std(values, ddof=1) / np.sqrt(len(values)))
+
+
+def _cell(mean: float, stderr: float | None) -> str:
+    return f"{mean:.1f}" if stderr is None else f"{mean:.1f}({stderr:.1f})"
+
+
+def machine_description() -> str:
+    import torch
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    gpu = torch.cuda.get_device_name(0) if torch.cuda.is_available() else "no GPU"
+    return f"{cpu}, {os.cpu_count()} cores, {gpu}; Python {platform.python_version()}, torch {torch.__version__}"
+
+
+def trivial_goal_fraction(env: str, tasks: list[str], n_episodes: int, seed: int = 100_000) -> dict[str, float]:
+    """Share of evaluation goals already satisfied at the start (counted as successes by the paper's protocol)."""
+    from eval_envs.goal_eval import GoalConditionedEnv
+
+    out = {}
+    for task in tasks:
+        e = GoalConditionedEnv(env, task, render_mode=None)
+        hits = 0
+        for i in range(n_episodes):
+            e.reset(seed=seed + i)
+            hits += e.goal_satisfied_at_start
+        out[task] = 100.0 * hits / n_episodes
+    return out
+
+
+def write_report(cfg: BenchmarkConfig, dataset: Path, results: dict[str, list[dict]], seconds: dict[str, list[float]],
+                 total_seconds: float) -> Path:
+    from dataset_builders.summary import summarize
+    from lerobot_plato.reporting import plot_training_curves
+
+    cfg.report_dir.mkdir(parents=True, exist_ok=True)
+    tasks = list(next(iter(results.values()))[0]["success"])
+    paper = PAPER.get(cfg.env, {})
+    header = "| method | " + " | ".join(tasks) + " | average |"
+    sep = "|---" * (len(tasks) + 2) + "|"
+    ours, theirs = [header, sep], [header, sep]
+    for name, evals in results.items():
+        cells = []
+        for task in tasks:
+            cells.append(_cell(*_mean_stderr([e["success"][task] for e in evals])))
+        averages = [np.mean([e["success"][t] for t in tasks]) for e in evals]
+        cells.append(_cell(*_mean_stderr(averages)))
+        label = LABELS.get(name, name)
+        ours.append(f"| {label} (ours, {len(evals)} seed{'s' if len(evals) > 1 else ''}) | " + " | ".join(cells) + " |")
+        if name in paper and tasks == PAPER_COLUMNS:
+            row = paper[name]
+            avg = np.mean([m for m, _ in row])
+            theirs.append(f"| {label} (paper) | " + " | ".join(_cell(m, s) for m, s in row) + f" | {avg:.1f} |")
+    summary = summarize(dataset)
+    trivial = trivial_goal_fraction(cfg.env, tasks, cfg.eval_episodes)
+    curves = plot_training_curves(
+        {f"{r}_seed{s}": cfg.run_dir / "runs" / f"{r}_seed{s}" for r in results for s in cfg.seeds
+         if (cfg.run_dir / "runs" / f"{r}_seed{s}" / "train_log.csv").exists()},
+        cfg.report_dir / "training_curves.png",
+    )
+    wall = {name: f"{np.mean(v) / 60:.1f} min" for name, v in seconds.items()}
+    lines = [
+        f"# {cfg.env} results (`lerobot-plato benchmark --env {cfg.env}`)",
+        "",
+        "Success rates in %, mean(std-err) over training seeds, each seed evaluated by `lerobot-eval "
+        f"--env.type=plato_{cfg.env} --env.task=all` on {cfg.eval_episodes} episodes per primitive (the paper's "
+        "protocol: the scripted primitive makes the goal from a random start, the start is restored exactly, and the "
+        "policy has the goal rollout's length + 50 steps; success = best score over steps >= 0.5).",
+        "",
+        "## Ours",
+        "",
+        *ours,
+        "",
+        "## Paper (Belkhale et al. 2022, Tables 2-3, scripted play)",
+        "",
+        *theirs,
+        "",
+        "## Setup",
+        "",
+        f"- dataset: {summary.episodes} episodes, {summary.frames} frames ({summary.hours:.1f} h at {summary.fps} fps), "
+        f"{summary.interactions} interactions, contact fraction {summary.contact_fraction:.2f}",
+        f"- training: fast trainer, {cfg.steps} steps x batch {cfg.batch_size} per run "
+        f"({cfg.steps * cfg.batch_size / 1e6:.2f} M samples), Adam lr 4e-4, Table 1 hyperparameters",
+        f"- wall time per training run: " + ", ".join(f"{LABELS.get(k, k)} {v}" for k, v in wall.items()),
+        f"- total benchmark wall time: {total_seconds / 3600:.2f} h",
+        f"- machine: {machine_description()}",
+        "- goals already satisfied at the start (counted as successes for every method, as in the paper's protocol): "
+        + ", ".join(f"{t} {v:.0f}%" for t, v in trivial.items()),
+        "",
+        f"![training curves]({curves.name})",
+        "",
+    ]
+    report = cfg.report_dir / "README.md"
+    report.write_text("\n".join(lines))
+    (cfg.report_dir / "results.json").write_text(json.dumps({"results": results, "train_seconds": seconds}, indent=2))
+    return report
+
+
+def ship_best_checkpoints(cfg: BenchmarkConfig, checkpoints: dict[str, list[tuple[Path, dict]]]) -> None:
+    """Copy each method's best seed to checkpoints_dir/<method>/ with its results in the model card."""
+    from lerobot.configs import PreTrainedConfig
+
+    from lerobot_plato.model_card import record_eval_results
+
+    if cfg.checkpoints_dir is None:
+        return
+    for name, entries in checkpoints.items():
+        if name not in METHODS:
+            continue
+        path, result = max(entries, key=lambda e: e[1]["overall"])
+        target = cfg.checkpoints_dir / name
+        shutil.rmtree(target, ignore_errors=True)
+        shutil.copytree(path, target, ignore=shutil.ignore_patterns("fast_train_config.json"))
+        config = PreTrainedConfig.from_pretrained(target)
+        protocol = (f"`lerobot-eval --env.type=plato_{cfg.env} --env.task=all`, {cfg.eval_episodes} episodes per "
+                    f"primitive (best of {len(entries)} seeds; overall {result['overall']:.1f}%).")
+        record_eval_results(target, config, result["success"], protocol,
+                            dataset={"env": cfg.env, "source": "lerobot-plato benchmark scripted play"})
+
+
+def run_benchmark(cfg: BenchmarkConfig) -> Path:
+    start = time.perf_counter()
+    dataset = record_dataset(cfg)
+    results: dict[str, list[dict]] = {}
+    seconds: dict[str, list[float]] = {}
+    checkpoints: dict[str, list[tuple[Path, dict]]] = {}
+    for run in plan_runs(cfg, dataset):
+        checkpoint, train_seconds = train_run(cfg, run)
+        result = evaluate(checkpoint, cfg.env, cfg.eval_episodes, cfg.eval_batch_size,
+                          cfg.run_dir / "eval" / run.key)
+        results.setdefault(run.name, []).append(result)
+        seconds.setdefault(run.name, []).append(train_seconds)
+        checkpoints.setdefault(run.name, []).append((checkpoint, result))
+        print(f"{run.key}: overall {result['overall']:.1f}% " + " ".join(
+            f"{k}={v:.0f}" for k, v in result["success"].items()), flush=True)
+    report = write_report(cfg, dataset, results, seconds, time.perf_counter() - start)
+    ship_best_checkpoints(cfg, checkpoints)
+    return report

@@ -1,0 +1,104 @@
+"""`lerobot-plato demo`: the whole pipeline in one command, on CPU, in about ten minutes.
+
+play data (scripted, Block2D) -> PLATO and Play-LMP training (fast trainer) -> per-primitive evaluation with
+`lerobot-eval` -> a report folder with the success table, the training curves and a t-SNE of the posterior latents
+coloured by primitive (the paper's Figure 8), PLATO next to Play-LMP.
+"""
+
+from __future__ import annotations
+
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from lerobot_plato.benchmark import LABELS, evaluate, machine_description
+
+
+@dataclass
+class DemoConfig:
+    """Options of `lerobot-plato demo` (defaults sized for a 2-core CPU).
+
+    Attributes:
+        output_dir: report folder (README.md, plots), with the dataset and runs inside.
+        episodes: scripted play episodes (400 ~ 2.5 h of play).
+        steps: fast-trainer steps per method (batch 256).
+        eval_episodes: lerobot-eval episodes per primitive.
+        workers: recording processes.
+    """
+
+    output_dir: Path = Path("demo_output")
+    episodes: int = 400
+    steps: int = 1500
+    batch_size: int = 256
+    eval_episodes: int = 20
+    workers: int = 2
+
+
+def run_demo(cfg: DemoConfig) -> Path:
+    from dataset_builders.scripted_play import record_scripted
+    from dataset_builders.summary import summarize
+    from lerobot_plato.reporting import plot_latent_tsne, plot_training_curves
+    from lerobot_plato.train import TrainConfig, train
+
+    start = time.perf_counter()
+    out = cfg.output_dir
+    dataset = out / "data" / "block2d_play"
+    if not (dataset / "meta" / "info.json").exists():
+        shutil.rmtree(dataset, ignore_errors=True)
+        print(f"[1/4] recording {cfg.episodes} episodes of scripted Block2D play")
+        record_scripted("block2d", cfg.episodes, "local/block2d_demo", dataset, seed=0, workers=cfg.workers)
+    summary = summarize(dataset)
+    checkpoints, results, minutes = {}, {}, {}
+    for i, method in enumerate(("plato", "play_lmp")):
+        run = out / "runs" / method
+        print(f"[{2 + i}/4] training {LABELS[method]} for {cfg.steps} steps")
+        t = time.perf_counter()
+        if not (run / "checkpoints" / "last").exists():
+            shutil.rmtree(run, ignore_errors=True)
+            train(TrainConfig(policy=method, dataset=dataset, output_dir=run, steps=cfg.steps,
+                              batch_size=cfg.batch_size, log_freq=max(cfg.steps // 50, 1), save_freq=cfg.steps))
+        minutes[method] = (time.perf_counter() - t) / 60
+        checkpoints[method] = run / "checkpoints" / "last" / "pretrained_model"
+    print(f"[4/4] evaluating with lerobot-eval ({cfg.eval_episodes} episodes per primitive) and plotting")
+    for method, checkpoint in checkpoints.items():
+        results[method] = evaluate(checkpoint, "block2d", cfg.eval_episodes, cfg.eval_episodes, out / "eval" / method)
+    curves = plot_training_curves({LABELS[m]: out / "runs" / m for m in checkpoints}, out / "training_curves.png")
+    tsne = plot_latent_tsne({LABELS[m]: c for m, c in checkpoints.items()}, dataset, out / "latent_tsne.png")
+
+    tasks = list(results["plato"]["success"])
+    table = ["| method | " + " | ".join(tasks) + " | overall |", "|---" * (len(tasks) + 2) + "|"]
+    for method, result in results.items():
+        table.append(f"| {LABELS[method]} | " + " | ".join(f"{result['success'][t]:.0f}" for t in tasks)
+                     + f" | {result['overall']:.1f} |")
+    total = (time.perf_counter() - start) / 60
+    report = out / "README.md"
+    report.write_text("\n".join([
+        "# lerobot-plato demo",
+        "",
+        f"Scripted Block2D play: {summary.episodes} episodes, {summary.frames} frames ({summary.hours:.1f} h), "
+        f"{summary.interactions} interactions. Each method trained {cfg.steps} steps x batch {cfg.batch_size} "
+        f"({', '.join(f'{LABELS[m]} {v:.1f} min' for m, v in minutes.items())}), then scored by `lerobot-eval "
+        f"--env.type=plato_block2d --env.task=all` on {cfg.eval_episodes} episodes per primitive.",
+        "",
+        "## Success rate (%)",
+        "",
+        *table,
+        "",
+        "This is a short demo run; `lerobot-plato benchmark --env block2d` trains longer, on 3 seeds, and compares "
+        "with the paper (bench/reports/block2d/).",
+        "",
+        "## Training curves",
+        "",
+        f"![training curves]({curves.name})",
+        "",
+        "## Posterior latents (t-SNE), coloured by primitive",
+        "",
+        f"![latents]({tsne.name})",
+        "",
+        f"Checkpoints: {', '.join(str(c) for c in checkpoints.values())}",
+        "",
+        f"Total time {total:.1f} min on {machine_description()}.",
+        "",
+    ]))
+    return report
