@@ -18,6 +18,7 @@ import logging
 import multiprocessing as mp
 import queue
 import shutil
+import signal
 import time
 import traceback
 from dataclasses import dataclass
@@ -97,8 +98,13 @@ class RecordingResult:
 def _worker(
     env_name: str, repo_id: str, part_root: str, seeds: list[int], balanced: bool, progress: mp.Queue
 ) -> None:
-    """Record `seeds` into the part dataset `part_root`; report every episode (or the failure) on `progress`."""
+    """Record `seeds` into the part dataset `part_root`; report every episode (or the failure) on `progress`.
+
+    SIGTERM is turned into SystemExit so that a worker stopped from outside also finalizes its part.
+    """
     from eval_envs import make_play_env
+
+    signal.signal(signal.SIGTERM, _exit_on_sigterm)
 
     env = make_play_env(env_name)
     try:
@@ -115,6 +121,10 @@ def _worker(
     finally:
         env.close()
         progress.put(("done", None))
+
+
+def _exit_on_sigterm(signum, frame) -> None:
+    raise SystemExit(f"worker stopped by signal {signum}")
 
 
 def _merge_parts(repo_id: str, part_roots: list[Path], root: Path) -> None:

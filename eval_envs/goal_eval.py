@@ -56,6 +56,8 @@ class GoalConditionedEnv(gym.Env):
         self.action_space = self.play.action_space
         self._max_episode_steps = MAX_GOAL_STEPS + extra_steps  # an upper bound; each episode has its own limit
         self.goal: np.ndarray | None = None
+        #: the scripted primitive's actions that produced the goal from the start (an oracle for sanity checks)
+        self.goal_actions: list[np.ndarray] = []
         self.goal_steps = 0
         self.goal_satisfied_at_start = False
 
@@ -72,14 +74,15 @@ class GoalConditionedEnv(gym.Env):
                 continue
             start = self.play.get_state()
             start_objects = obs["environment_state"]
-            steps = 0
-            while not primitive.done and steps < MAX_GOAL_STEPS:
-                obs, _, _, _, _ = self.play.step(primitive.act(self.play))
-                steps += 1
-            if steps <= 1:
+            actions = []
+            while not primitive.done and len(actions) < MAX_GOAL_STEPS:
+                actions.append(primitive.act(self.play))
+                obs, _, _, _, _ = self.play.step(actions[-1])
+            if len(actions) <= 1:
                 continue
             self.goal = obs["environment_state"].copy()
-            self.goal_steps = steps
+            self.goal_actions = actions
+            self.goal_steps = len(actions)
             self.goal_satisfied_at_start = self.play.success_score(self.task, start_objects, self.goal) >= 0.5
             obs = self.play.set_state(start)
             return obs, info
@@ -88,7 +91,7 @@ class GoalConditionedEnv(gym.Env):
         )
 
     def _observation(self, obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        return {**obs, "goal": self.goal}
+        return {**obs, "goal": self.goal.copy()}
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
