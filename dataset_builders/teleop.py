@@ -680,8 +680,10 @@ def run_teleop(
             try:
                 with _sigterm_as_interrupt():
                     window.run()
-            except KeyboardInterrupt:
+            except KeyboardInterrupt:  # Ctrl-C / kill: the finished episodes are kept, the one in progress is not
                 interrupted = True
+                if session.frames:
+                    session.discarded_episodes += 1
             finally:
                 window.close()
     finally:

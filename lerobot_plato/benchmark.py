@@ -74,6 +74,7 @@ class BenchmarkConfig:
             the object-state inputs during training (the paper's augmentation for sim-to-real transfer, BlockReal);
             adds PLATO and Play-LMP rows "_noise" (one seed), evaluated in simulation like the others.
         workers: processes for the dataset recording.
+        jobs: training/evaluation runs side by side (each on one CPU thread when training on the CPU).
         device: training device (None: CUDA if available).
     """
 
@@ -92,6 +93,7 @@ class BenchmarkConfig:
     false_contact: list[float] = field(default_factory=list)
     object_noise: float = 0.0
     workers: int = 2
+    jobs: int = 2
     device: str | None = None
 
     def __post_init__(self) -> None:
@@ -152,25 +154,44 @@ def plan_runs(cfg: BenchmarkConfig, dataset: Path) -> list[Run]:
     return runs
 
 
+def train_subprocess(policy_type: str, dataset: Path, out: Path, steps: int, batch_size: int, seed: int = 0,
+                     policy_args: list[str] = (), device: str | None = None, threads: int | None = None) -> float:
+    """Run `lerobot-plato train` in a subprocess (log in <out>/train_stdout.log); returns its wall time."""
+    out.mkdir(parents=True, exist_ok=True)
+    cmd = [
+        _python_bin("lerobot-plato"), "train", "--policy", policy_type, "--dataset", str(dataset),
+        "--output-dir", str(out), "--steps", str(steps), "--batch-size", str(batch_size), "--seed", str(seed),
+        "--log-freq", str(max(steps // 100, 1)), "--save-freq", str(steps),
+        *(["--device", device] if device else []), *(["--num-threads", str(threads)] if threads else []),
+        *policy_args,
+    ]
+    start = time.perf_counter()
+    with (out / "train_stdout.log").open("w") as log:
+        result = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, env={**os.environ, "HF_HUB_OFFLINE": "1"})
+    if result.returncode != 0:
+        raise RuntimeError(f"training in {out} failed; see {out / 'train_stdout.log'}")
+    return time.perf_counter() - start
+
+
 def train_run(cfg: BenchmarkConfig, run: Run) -> tuple[Path, float]:
     """Train (or reuse) one run; returns its final pretrained_model and the wall time of its training."""
-    from lerobot_plato.train import TrainConfig, train
-
     out = cfg.run_dir / "runs" / run.key
     done = out / "done.json"
+    checkpoint = out / "checkpoints" / "last" / "pretrained_model"
     if done.exists():
-        return out / "checkpoints" / "last" / "pretrained_model", json.loads(done.read_text())["seconds"]
+        return checkpoint, json.loads(done.read_text())["seconds"]
     shutil.rmtree(out, ignore_errors=True)
-    start = time.perf_counter()
-    train_cfg = TrainConfig(
-        policy=run.policy_type, dataset=run.dataset, output_dir=out, steps=cfg.steps, batch_size=cfg.batch_size,
-        seed=run.seed, log_freq=max(cfg.steps // 100, 1), save_freq=cfg.steps, device=cfg.device,
-        policy_args=run.policy_args,
-    )
-    checkpoint = train(train_cfg)
-    seconds = time.perf_counter() - start
+    on_cpu = cfg.device in (None, "cpu") and not _cuda_available()
+    seconds = train_subprocess(run.policy_type, run.dataset, out, cfg.steps, cfg.batch_size, run.seed,
+                               run.policy_args, cfg.device, threads=1 if cfg.jobs > 1 and on_cpu else None)
     done.write_text(json.dumps({"seconds": seconds}))
     return checkpoint, seconds
+
+
+def _cuda_available() -> bool:
+    import torch
+
+    return torch.cuda.is_available()
 
 
 def evaluate(checkpoint: Path, env: str, n_episodes: int, batch_size: int, output_dir: Path,
@@ -185,7 +206,7 @@ def evaluate(checkpoint: Path, env: str, n_episodes: int, batch_size: int, outpu
             f"--eval.batch_size={min(batch_size, n_episodes)}", f"--seed={seed}", f"--output_dir={output_dir}",
             *extra_args,
         ]
-        env_vars = {**os.environ, "HF_HUB_OFFLINE": "1"}
+        env_vars = {**os.environ, "HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1"}
         result = subprocess.run(cmd, capture_output=True, text=True, env=env_vars)
         if result.returncode != 0:
             raise RuntimeError(f"lerobot-eval failed for {checkpoint}:\n{result.stderr[-4000:]}")
@@ -328,20 +349,34 @@ def ship_best_checkpoints(cfg: BenchmarkConfig, checkpoints: dict[str, list[tupl
 
 
 def run_benchmark(cfg: BenchmarkConfig) -> Path:
+    from concurrent.futures import ThreadPoolExecutor, as_completed
+
+    from tqdm import tqdm
+
     start = time.perf_counter()
     dataset = record_dataset(cfg)
+    runs = plan_runs(cfg, dataset)
+
+    def train_and_evaluate(run: Run) -> tuple[Run, Path, float, dict]:
+        checkpoint, train_seconds = train_run(cfg, run)
+        result = evaluate(checkpoint, cfg.env, cfg.eval_episodes, cfg.eval_batch_size, cfg.run_dir / "eval" / run.key)
+        print(f"{run.key}: overall {result['overall']:.1f}% " + " ".join(
+            f"{k}={v:.0f}" for k, v in result["success"].items()), flush=True)
+        return run, checkpoint, train_seconds, result
+
     results: dict[str, list[dict]] = {}
     seconds: dict[str, list[float]] = {}
     checkpoints: dict[str, list[tuple[Path, dict]]] = {}
-    for run in plan_runs(cfg, dataset):
-        checkpoint, train_seconds = train_run(cfg, run)
-        result = evaluate(checkpoint, cfg.env, cfg.eval_episodes, cfg.eval_batch_size,
-                          cfg.run_dir / "eval" / run.key)
+    with ThreadPoolExecutor(max_workers=cfg.jobs) as pool, tqdm(total=len(runs), desc="benchmark runs") as bar:
+        futures = [pool.submit(train_and_evaluate, run) for run in runs]
+        for future in as_completed(futures):
+            future.result()
+            bar.update(1)
+    for future in futures:  # in plan order, so that seeds are listed in order
+        run, checkpoint, train_seconds, result = future.result()
         results.setdefault(run.name, []).append(result)
         seconds.setdefault(run.name, []).append(train_seconds)
         checkpoints.setdefault(run.name, []).append((checkpoint, result))
-        print(f"{run.key}: overall {result['overall']:.1f}% " + " ".join(
-            f"{k}={v:.0f}" for k, v in result["success"].items()), flush=True)
     report = write_report(cfg, dataset, results, seconds, time.perf_counter() - start)
     ship_best_checkpoints(cfg, checkpoints)
     return report

@@ -93,6 +93,7 @@ class Train:
         p.add_argument("--resume", action="store_true", help="continue the run in --output-dir")
         p.add_argument("--device", default=None, help="cuda / cpu / ... (default: CUDA when available)")
         p.add_argument("--repo-id", default=None, help="dataset repo id recorded in the checkpoint")
+        p.add_argument("--num-threads", type=int, default=None, help="torch CPU threads (default: torch's)")
         p.epilog = "Policy fields: --policy.<field>=<value>, e.g. --policy.horizon=20 --policy.beta=1e-3"
 
     @staticmethod
@@ -102,7 +103,8 @@ class Train:
         cfg = TrainConfig(
             policy=args.policy, dataset=args.dataset, output_dir=args.output_dir, steps=args.steps,
             batch_size=args.batch_size, seed=args.seed, log_freq=args.log_freq, save_freq=args.save_freq,
-            resume=args.resume, device=args.device, repo_id=args.repo_id, policy_args=policy_args,
+            resume=args.resume, device=args.device, repo_id=args.repo_id, num_threads=args.num_threads,
+            policy_args=policy_args,
         )
         print(f"checkpoint: {train(cfg)}")
         return 0
@@ -134,7 +136,8 @@ class Benchmark:
         p.add_argument("--run-dir", default=None, help="default bench/runs/<env>")
         p.add_argument("--report-dir", default=None, help="default bench/reports/<env>")
         p.add_argument("--checkpoints-dir", default=None, help="default bench/checkpoints/<env>; 'none' to skip")
-        p.add_argument("--workers", type=int, default=d.workers)
+        p.add_argument("--workers", type=int, default=d.workers, help="recording processes")
+        p.add_argument("--jobs", type=int, default=d.jobs, help="training/eval runs side by side")
         p.add_argument("--device", default=None)
 
     @staticmethod
@@ -152,7 +155,7 @@ class Benchmark:
             methods=[m for m in args.methods.split(",") if m], seeds=[int(s) for s in args.seeds.split(",") if s],
             steps=args.steps, batch_size=args.batch_size, eval_episodes=args.eval_episodes,
             eval_batch_size=args.eval_batch_size, false_contact=_floats(args.false_contact),
-            object_noise=args.object_noise, workers=args.workers, device=args.device,
+            object_noise=args.object_noise, workers=args.workers, jobs=args.jobs, device=args.device,
         )
         print(f"report: {run_benchmark(cfg)}")
         return 0
@@ -246,10 +249,10 @@ class Teleop:
         how = "interrupted; " if result.interrupted else ""
         if result.dataset_episodes == 0:
             print(f"{how}no episode saved; nothing was written to {result.root}")
-            return 0
-        print(f"{how}saved {result.episodes} episodes ({result.frames} frames) this session, discarded "
-              f"{result.discarded}; {result.root} holds {result.dataset_episodes} episodes")
-        return 0
+        else:
+            print(f"{how}saved {result.episodes} episodes ({result.frames} frames) this session, discarded "
+                  f"{result.discarded}; {result.root} holds {result.dataset_episodes} episodes")
+        return 130 if result.interrupted else 0
 
 
 @command("merge", "merge play datasets of the same env (e.g. scripted + human play) into a new LeRobotDataset")

@@ -12,7 +12,18 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from lerobot_plato.benchmark import LABELS, evaluate, machine_description
+from tqdm import tqdm
+
+from lerobot_plato.benchmark import LABELS, evaluate, machine_description, train_subprocess
+
+
+def last_logged_step(run_dir: Path) -> int:
+    """The step of the last row of a run's train_log.csv (0 before the first row)."""
+    log = run_dir / "train_log.csv"
+    if not log.exists():
+        return 0
+    lines = log.read_text().strip().splitlines()
+    return int(lines[-1].split(",")[0]) if len(lines) > 1 else 0
 
 
 @dataclass
@@ -36,10 +47,12 @@ class DemoConfig:
 
 
 def run_demo(cfg: DemoConfig) -> Path:
+    from concurrent.futures import ThreadPoolExecutor
+
     from dataset_builders.scripted_play import record_scripted
     from dataset_builders.summary import summarize
+
     from lerobot_plato.reporting import plot_latent_tsne, plot_training_curves
-    from lerobot_plato.train import TrainConfig, train
 
     start = time.perf_counter()
     out = cfg.output_dir
@@ -49,20 +62,32 @@ def run_demo(cfg: DemoConfig) -> Path:
         print(f"[1/4] recording {cfg.episodes} episodes of scripted Block2D play")
         record_scripted("block2d", cfg.episodes, "local/block2d_demo", dataset, seed=0, workers=cfg.workers)
     summary = summarize(dataset)
-    checkpoints, results, minutes = {}, {}, {}
-    for i, method in enumerate(("plato", "play_lmp")):
+    methods = ("plato", "play_lmp")
+    print(f"[2/4] training {' and '.join(LABELS[m] for m in methods)} side by side, {cfg.steps} steps each "
+          f"(progress: {out / 'runs'}/<method>/train_log.csv)")
+
+    def train_method(method: str) -> float:
         run = out / "runs" / method
-        print(f"[{2 + i}/4] training {LABELS[method]} for {cfg.steps} steps")
-        t = time.perf_counter()
-        if not (run / "checkpoints" / "last").exists():
-            shutil.rmtree(run, ignore_errors=True)
-            train(TrainConfig(policy=method, dataset=dataset, output_dir=run, steps=cfg.steps,
-                              batch_size=cfg.batch_size, log_freq=max(cfg.steps // 50, 1), save_freq=cfg.steps))
-        minutes[method] = (time.perf_counter() - t) / 60
-        checkpoints[method] = run / "checkpoints" / "last" / "pretrained_model"
-    print(f"[4/4] evaluating with lerobot-eval ({cfg.eval_episodes} episodes per primitive) and plotting")
+        if (run / "checkpoints" / "last").exists():
+            return 0.0
+        shutil.rmtree(run, ignore_errors=True)
+        return train_subprocess(method, dataset, run, cfg.steps, cfg.batch_size, threads=1)
+
+    with ThreadPoolExecutor(max_workers=len(methods)) as pool:
+        futures = {m: pool.submit(train_method, m) for m in methods}
+        with tqdm(total=len(methods) * cfg.steps, desc="train " + " + ".join(methods), unit="step") as bar:
+            while not all(f.done() for f in futures.values()):
+                time.sleep(1.0)
+                bar.n = sum(last_logged_step(out / "runs" / m) for m in methods)
+                bar.refresh()
+            bar.n = bar.total
+        minutes = {m: f.result() / 60 for m, f in futures.items()}
+    checkpoints = {m: out / "runs" / m / "checkpoints" / "last" / "pretrained_model" for m in methods}
+    results = {}
+    print(f"[3/4] evaluating with lerobot-eval ({cfg.eval_episodes} episodes per primitive) and plotting")
     for method, checkpoint in checkpoints.items():
         results[method] = evaluate(checkpoint, "block2d", cfg.eval_episodes, cfg.eval_episodes, out / "eval" / method)
+    print("[4/4] writing the report (training curves, t-SNE of the posterior latents)")
     curves = plot_training_curves({LABELS[m]: out / "runs" / m for m in checkpoints}, out / "training_curves.png")
     tsne = plot_latent_tsne({LABELS[m]: c for m, c in checkpoints.items()}, dataset, out / "latent_tsne.png")
 

@@ -55,6 +55,8 @@ class TrainConfig:
         resume: continue the run in output_dir from its last checkpoint.
         device: "cuda", "cpu", ... (None: CUDA when available).
         repo_id: the dataset's repo id, recorded in the checkpoint (defaults to local/<dataset dir name>).
+        num_threads: torch CPU threads (None: torch's default). On a small shared CPU, 1 thread per run and several
+            runs side by side beat one run on all cores (OpenMP threads spin when a core is taken).
         policy_args: `--policy.<field>=<value>` overrides of the policy config.
     """
 
@@ -69,6 +71,7 @@ class TrainConfig:
     resume: bool = False
     device: str | None = None
     repo_id: str | None = None
+    num_threads: int | None = None
     policy_args: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -156,6 +159,8 @@ def train(cfg: TrainConfig, show_progress: bool = True) -> Path:
     from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
     from lerobot.policies.factory import make_policy, make_pre_post_processors
 
+    if cfg.num_threads is not None:
+        torch.set_num_threads(cfg.num_threads)
     device = cfg.device or ("cuda" if torch.cuda.is_available() else "cpu")
     accelerator = Accelerator(cpu=device == "cpu")
     device = accelerator.device
