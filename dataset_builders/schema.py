@@ -22,12 +22,7 @@ from typing import Any
 
 import numpy as np
 
-STATE = "observation.state"
-ENV_STATE = "observation.environment_state"
-ACTION = "action"
-CONTACT = "observation.contact"
-SEGMENT_INDEX = "segment_index"
-PRIMITIVE = "primitive"
+from lerobot_plato.columns import ACTION, CONTACT, ENV_STATE, PRIMITIVE, SEGMENT_INDEX, STATE  # noqa: F401
 
 #: primitive column value of teleoperated frames
 HUMAN = "human"

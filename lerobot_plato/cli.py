@@ -6,6 +6,8 @@
     lerobot-plato train --policy plato --dataset data/block2d_play --steps 20000 --output-dir outputs/plato
     lerobot-plato benchmark --env block2d
     lerobot-plato demo
+    lerobot-plato teleop --env block2d --repo-id local/human_play --root data/human_play
+    lerobot-plato merge --roots data/block2d_play data/human_play --repo-id local/mixed --root data/mixed
 
 Evaluation is LeRobot's own: `lerobot-eval --policy.path=<ckpt> --env.type=plato_block2d --env.task=all`.
 Run `lerobot-plato <command> --help` for each command's options.

@@ -11,11 +11,7 @@ from dataclasses import dataclass, field
 from lerobot.configs import FeatureType, NormalizationMode, PolicyFeature, PreTrainedConfig
 from lerobot.optim import AdamConfig
 
-STATE = "observation.state"
-ENV_STATE = "observation.environment_state"
-GOAL = "observation.goal"
-CONTACT = "observation.contact"
-ACTION = "action"
+from lerobot_plato.columns import ACTION, CONTACT, ENV_STATE, GOAL, STATE
 
 #: inputs the play policies read; `observation.contact` is a training label only, `observation.goal` comes from the
 #: goal-conditioned env at evaluation (hindsight goals are taken from the data during training)
@@ -124,6 +120,25 @@ class PlayPolicyConfig(PreTrainedConfig):
     @property
     def reward_delta_indices(self) -> None:
         return None
+
+
+class FixedWindowsMixin:
+    """Play-LMP / Play-GCBC under stock lerobot-train: H-frame windows starting at the sampled frame, all inside
+    the episode (LeRobot's sampler skips the last H-1 frames of each episode)."""
+
+    horizon: int
+
+    @property
+    def observation_delta_indices(self) -> list[int]:
+        return list(range(self.horizon))
+
+    @property
+    def action_delta_indices(self) -> list[int]:
+        return list(range(self.horizon))
+
+    @property
+    def drop_n_last_frames(self) -> int:
+        return self.horizon - 1
 
 
 @dataclass

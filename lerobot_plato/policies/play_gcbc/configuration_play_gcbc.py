@@ -4,12 +4,12 @@ from dataclasses import dataclass
 
 from lerobot.configs import PreTrainedConfig
 
-from lerobot_plato.policies.common.config import PlayPolicyConfig
+from lerobot_plato.policies.common.config import FixedWindowsMixin, PlayPolicyConfig
 
 
 @PreTrainedConfig.register_subclass("play_gcbc")
 @dataclass
-class PlayGcbcConfig(PlayPolicyConfig):
+class PlayGcbcConfig(FixedWindowsMixin, PlayPolicyConfig):
     """Play-GCBC: a 2-layer GRU policy over [proprio_t, objects_t, goal objects] with a 2-hidden-layer MLP head.
 
     Training windows are H frames drawn uniformly from play; the goal is the window's last object state (hindsight
@@ -21,16 +21,3 @@ class PlayGcbcConfig(PlayPolicyConfig):
     """
 
     policy_hidden_size: int = 128
-
-    @property
-    def observation_delta_indices(self) -> list[int]:
-        return list(range(self.horizon))
-
-    @property
-    def action_delta_indices(self) -> list[int]:
-        return list(range(self.horizon))
-
-    @property
-    def drop_n_last_frames(self) -> int:
-        """LeRobot's sampler skips the last H-1 frames of each episode so that every window lies inside it."""
-        return self.horizon - 1

@@ -4,12 +4,12 @@ from dataclasses import dataclass
 
 from lerobot.configs import PreTrainedConfig
 
-from lerobot_plato.policies.common.config import LatentPlanConfig
+from lerobot_plato.policies.common.config import FixedWindowsMixin, LatentPlanConfig
 
 
 @PreTrainedConfig.register_subclass("play_lmp")
 @dataclass
-class PlayLmpConfig(LatentPlanConfig):
+class PlayLmpConfig(FixedWindowsMixin, LatentPlanConfig):
     """Play-LMP on H-frame windows drawn uniformly from play, the goal being the window's last object state.
 
     posterior q(z | states of the window) (bidirectional GRU, states only, no actions);
@@ -21,16 +21,3 @@ class PlayLmpConfig(LatentPlanConfig):
     All fields are those of `LatentPlanConfig` / `PlayPolicyConfig`; the defaults are Table 1's Block2D values
     (H = 20, |z| = 16, beta = 1e-3, policy hidden 64, posterior hidden 128, prior width 128).
     """
-
-    @property
-    def observation_delta_indices(self) -> list[int]:
-        return list(range(self.horizon))
-
-    @property
-    def action_delta_indices(self) -> list[int]:
-        return list(range(self.horizon))
-
-    @property
-    def drop_n_last_frames(self) -> int:
-        """LeRobot's sampler skips the last H-1 frames of each episode so that every window lies inside it."""
-        return self.horizon - 1
