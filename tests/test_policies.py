@@ -201,3 +201,21 @@ def test_plato_variants_change_the_networks(synthetic_dataset):
         torch.device("cpu"))
     loss, _ = pre_variant(frames.sample(8))
     assert torch.isfinite(loss)
+
+
+def test_fast_trainer_resumes_from_its_last_checkpoint(synthetic_dataset, tmp_path):
+    out = tmp_path / "run"
+    common = dict(policy="play_gcbc", dataset=synthetic_dataset, output_dir=out, batch_size=16, log_freq=5,
+                  save_freq=10, seed=3)
+    train(TrainConfig(steps=10, **common), show_progress=False)
+    with pytest.raises(FileExistsError, match="--resume"):
+        train(TrainConfig(steps=20, **common), show_progress=False)
+    last = train(TrainConfig(steps=20, resume=True, **common), show_progress=False)
+    assert last.resolve().parent.name == "000020"
+    log = load_train_log(out)
+    assert log["step"].tolist() == [5, 10, 15, 20]
+    assert json.loads((last / "fast_train_config.json").read_text())["step"] == 20
+    step = json.loads((out / "checkpoints" / "000020" / "training_state" / "training_step.json").read_text())
+    assert step["step"] == 20
+    with pytest.raises(FileNotFoundError, match="--resume"):
+        train(TrainConfig(steps=5, resume=True, **{**common, "output_dir": tmp_path / "none"}), show_progress=False)
