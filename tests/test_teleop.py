@@ -296,7 +296,7 @@ def test_cli_refuses_bad_roots_with_a_message(tmp_path, capsys):
     assert "recorded at 10 fps" in capsys.readouterr().err and not (tmp_path / "new").exists()
 
 
-def test_recorded_human_play_trains_with_the_fast_trainer(env, tmp_path):
+def test_recorded_human_play_trains_with_both_trainers(env, tmp_path):
     from lerobot_plato.train import TrainConfig, train
 
     root = tmp_path / "human"
@@ -310,3 +310,16 @@ def test_recorded_human_play_trains_with_the_fast_trainer(env, tmp_path):
                       log_freq=5, save_freq=5, device="cpu")
     checkpoint = train(cfg, show_progress=False)
     assert (checkpoint / "model.safetensors").exists()
+    # and with LeRobot's own lerobot-train
+    import subprocess
+    import sys
+
+    stock = tmp_path / "stock"
+    result = subprocess.run(
+        [sys.executable, "-m", "lerobot.scripts.lerobot_train", "--policy.type=plato", "--dataset.repo_id=local/human",
+         f"--dataset.root={root}", "--policy.device=cpu", "--policy.push_to_hub=false", "--steps=2",
+         "--batch_size=4", "--num_workers=0", "--save_freq=2", f"--output_dir={stock}"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert (stock / "checkpoints" / "000002" / "pretrained_model" / "model.safetensors").exists()
