@@ -19,9 +19,16 @@ touches it now).
 
 Exact snapshots: `reset` always rebuilds the whole simulation from a `SceneLayout` (after
 `resetSimulation`), so a world is a pure function of (layout, actions since reset). `get_state()` records
-exactly that and `set_state()` rebuilds and replays - exact by construction. (pybullet's
-saveState/restoreState does not restore the contact solver's warm-start cache; `tests/test_block3d_envs.py`
-shows what that costs.) A set_state to the current trajectory's own state is a no-op.
+exactly that and `set_state()` rebuilds and replays - exact by construction, across env instances and
+processes (the snapshot is a small picklable record), at the cost of replaying the actions since the reset
+(a snapshot taken right after `reset`, as the evaluation does, replays nothing). pybullet's in-memory
+saveState/restoreState reproduced trajectories in our checks too, but its state ids live in one client and
+die with the rebuild every reset does. A set_state to the current trajectory's own state is a no-op.
+
+Determinism: same seed + same actions give the same trajectory bit for bit in fresh instances (DIRECT
+client per env, deterministic overlapping pairs, no wall-clock or thread dependence); the reset-time IK runs
+in a second, kinematics-only client so it never touches the simulation's command stream. Without a render
+mode the scene is built without visual meshes (5x faster resets); this does not change the physics.
 """
 
 from __future__ import annotations
@@ -171,6 +178,14 @@ class Bullet3DPlayEnv(PlayEnv):
     def floor(self) -> scene.Rect:
         return scene.floor_rect(self.with_platforms)
 
+    def floor_region_at(self, position: np.ndarray) -> scene.Rect | None:
+        """The table-height region an object at `position` may be pushed around in (None: not on it)."""
+        return self.floor if self.floor.contains(position) else None
+
+    def static_obstacle_ids(self, exclude_platform: scene.Platform | None = None) -> list[int]:
+        """Fixed bodies an object can be pushed against (walls, platforms other than its own)."""
+        return self.wall_ids + [b for b, pf in zip(self.platform_ids, self.platforms) if pf is not exclude_platform]
+
     def object_start_region(self) -> scene.Rect:
         half = scene.SURFACE.size / 2 * self.start_fraction
         c = scene.SURFACE.center
@@ -214,7 +229,7 @@ class Bullet3DPlayEnv(PlayEnv):
         if getattr(self, "_ik_robot", None) is None:
             self._ik_client = p.connect(p.DIRECT)
             p.setAdditionalSearchPath(pybullet_data_path(), physicsClientId=self._ik_client)
-            self._ik_robot = PandaRobot(self._ik_client)
+            self._ik_robot = PandaRobot(self._ik_client, visuals=False)
         return self._ik_robot
 
     def _sample_layout(self, rng: np.random.Generator) -> SceneLayout:
@@ -227,16 +242,17 @@ class Bullet3DPlayEnv(PlayEnv):
         client = self.client
         p.resetSimulation(physicsClientId=client)
         scene.configure_physics(client)
-        self.robot = PandaRobot(client)
+        visuals = self.render_mode is not None  # visual meshes only matter to TinyRenderer (and cost 80 ms)
+        self.robot = PandaRobot(client, visuals=visuals)
         self.table_id, self.wall_ids = scene.build_table(client, self.robot.body)
         self.platform_ids = scene.build_platforms(client, self.robot.body) if self.with_platforms else []
         obj = layout.obj
         if obj.kind == "mug":
-            self.object_id = scene.create_mug(client, obj.mug_scale, obj.mass, obj.position, obj.quaternion)
+            self.object_id = scene.create_mug(client, obj.mug_scale, obj.mass, obj.position, obj.quaternion, visuals)
         else:
             self.object_id = scene.create_block(client, np.array(obj.size), obj.mass, obj.position, obj.quaternion)
         self._build_extras(layout)
-        self._ghost_id = scene.create_ghost(client, obj.kind, np.array(obj.size), obj.mug_scale)
+        self._ghost_id = scene.create_ghost(client, obj.kind, np.array(obj.size), obj.mug_scale) if visuals else -1
         self.robot.reset(np.array(layout.arm_q), layout.gripper)
         for _ in range(SETTLE_PHYSICS_STEPS):
             self.robot.apply_motors(1.0)
@@ -272,7 +288,7 @@ class Bullet3DPlayEnv(PlayEnv):
         ee = robot.end_effector_state()
         setpoint = p_step_setpoint(
             action[:3].astype(np.float64), float(action[3]), float(action[4]),
-            ee.position, ee.yaw, ee.gripper, max_yaw_speed=self.max_yaw_speed,
+            ee.position, ee.yaw, ee.gripper, max_yaw_speed=self.max_yaw_speed, wrist_joint=float(robot.arm_q()[6]),
         )
         robot.plan_step(setpoint.position, top_down_quaternion(setpoint.yaw), setpoint.gripper, CONTROL_DT)
         n_sub = int(round(CONTROL_DT / scene.PHYSICS_DT))
@@ -369,7 +385,7 @@ class Bullet3DPlayEnv(PlayEnv):
 
     # ------------------------------------------------------------------ rendering
     def render(self) -> np.ndarray | None:
-        if self.render_mode != "rgb_array":
+        if self.render_mode != "rgb_array":  # (the scene was built without visual meshes)
             return None
         self._place_goal_markers()
         return self.camera.render(self.client, self.render_width, self.render_height)
@@ -413,9 +429,6 @@ class Bullet3DPlayEnv(PlayEnv):
             return bool(rot[2, 2] > np.cos(np.deg2rad(max_tilt_deg)))
         return bool(np.max(np.abs(rot[2, :])) > np.cos(np.deg2rad(max_tilt_deg)))
 
-    @property
-    def task_description(self) -> str:
-        return f"{type(self).__name__} play"
 
 
 class Block3DFlatEnv(Bullet3DPlayEnv):

@@ -13,8 +13,14 @@ toward the table centre, standoff 1.3 x the object extent, top-rotation at 7.5 x
 until >= 15 deg and bounded by the wrist's yaw range), lift targets sampled with a softmax over the platform
 distances (from a platform: the table centre +- 30 % of the half extent), lift height platform + h/2 +
 U(0.05, 0.1) + 0.1 m. Deviations (all for reliability in this simulator): push distances are clipped so
-the object stays on its support surface, approaches go through a waypoint above the target, and pushes are
-made low on the object (fingertips ~5 mm above its support) so tall blocks slide instead of tipping.
+the object stays on its support surface and the free travel to first contact is found by ray casts, pushes
+are made low on the object (fingertips ~6 mm above its support) so tall blocks slide instead of tipping,
+approaches go through a waypoint above the target, a reach that cannot get to its pre-contact pose ends the
+primitive (`Stage.required`), grasps close until the fingers stand at the object's width and releases open
+until they no longer touch it, lift targets are placed so the object's footprint fits its platform, and
+pushes back off 3 cm before retreating. Mug pushes (the reference mug world had none; it pulled the mug by
+its handle) go through the cup's axis with the handle ahead, fully closed fingers, at the sampled speed (a
+moving setpoint) and only on the floor - otherwise the light cup spins off the fingers or hooks its handle.
 
 Direction names follow the reference's world axes: right = +x, left = -x, forward = +y, backward = -y.
 Rotation names: `*_rotate_left` = counter-clockwise seen from above (+yaw), `*_rotate_right` = clockwise.
@@ -22,7 +28,7 @@ Rotation names: `*_rotate_left` = counter-clockwise seen from above (+yaw), `*_r
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable
 
 import numpy as np
@@ -104,6 +110,9 @@ class Stage:
     #: When a required stage times out before `done_when` holds, the primitive stops there (e.g. a reach that
     #: cannot get to its pre-contact pose, so the motion would hit things at the wrong place).
     required: bool = False
+    #: Moving setpoint: called with (env, the stage's final target, step index) for the action of every step
+    #: (the reference's constant-velocity motion, instead of one far setpoint).
+    moving: Callable[["Bullet3DPlayEnv", Target, int], Target] | None = None
 
 
 class StagedPrimitive(Primitive):
@@ -164,9 +173,12 @@ class StagedPrimitive(Primitive):
         if self._current is None:  # finished: hold still
             ee = env.robot.end_effector_state()
             return Target(ee.position, ee.yaw, ee.gripper).action()
+        stage = self.stages[self._index]
+        # `_current` stays the stage's final target (what its completion test checks)
+        command = self._current if stage.moving is None else stage.moving(env, self._current, self._stage_steps)
         self._stage_steps += 1
         self.steps += 1
-        return self._current.action()
+        return command.action()
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -186,10 +198,16 @@ def reached(tolerance: float = REACH_TOLERANCE, yaw_tolerance: float = YAW_TOLER
     return test
 
 
-def fingers_on(bodies: Callable[["Bullet3DPlayEnv"], list[int]] | None = None):
+def blocked_toward(obstacles: list[int], direction: np.ndarray):
+    """The object presses on one of `obstacles` lying ahead in the planar `direction` (a wall stops a push)."""
+
     def test(env: "Bullet3DPlayEnv", target: Target) -> bool:
-        left, right = env.finger_contacts(None if bodies is None else bodies(env))
-        return left and right
+        for body in obstacles:
+            for contact in p.getContactPoints(bodyA=env.object_id, bodyB=body, physicsClientId=env.client):
+                normal_on_obstacle = np.array(contact[7][:2])  # points from the obstacle toward the object
+                if float(np.dot(normal_on_obstacle, direction)) < -0.7:
+                    return True
+        return False
 
     return test
 
@@ -199,6 +217,17 @@ def any_of(*tests):
         return any(t(env, target) for t in tests)
 
     return test
+
+
+def constant_velocity(start: np.ndarray, end: np.ndarray, speed: float):
+    """Moving setpoint from `start` to `end` at `speed` m/s (one control step = 0.1 s)."""
+    distance = float(np.linalg.norm(end - start))
+
+    def moving(env: "Bullet3DPlayEnv", first: Target, step: int) -> Target:
+        fraction = min(1.0, (step + 1) * speed * 0.1 / max(distance, 1e-9))
+        return Target(start + fraction * (end - start), first.yaw, first.gripper)
+
+    return moving
 
 
 def hold_here(gripper: float | None = None, yaw: float | None = None):
@@ -307,8 +336,11 @@ def footprint_radius(env: "Bullet3DPlayEnv", geometry: ObjectGeometry) -> float:
     return float(np.hypot(*size[horizontal]) / 2)
 
 
-def support_region(env: "Bullet3DPlayEnv", geometry: ObjectGeometry) -> scene.Rect:
-    return geometry.support.rect if geometry.support is not None else env.floor
+def support_region(env: "Bullet3DPlayEnv", geometry: ObjectGeometry) -> scene.Rect | None:
+    """The rectangle the object may slide on (its platform, or the env's floor region under it)."""
+    if geometry.support is not None:
+        return geometry.support.rect
+    return env.floor_region_at(geometry.position)
 
 
 def object_ready(env: "Bullet3DPlayEnv") -> bool:
@@ -340,28 +372,14 @@ def horizontal_grasp_axes(env: "Bullet3DPlayEnv", geometry: ObjectGeometry) -> l
     return axes
 
 
-def fingers_clear(env: "Bullet3DPlayEnv", grasp: np.ndarray, closing_angle: float, opening: float = 0.04) -> bool:
-    """The open fingers, lowered to `grasp`, stay clear of platforms (walls never collide with the robot)."""
-    u = np.array([np.cos(closing_angle), np.sin(closing_angle)])
-    v = np.array([-u[1], u[0]])
-    fingertip_z = grasp[2] - (MIN_TIP_HEIGHT - 0.006)
-    for side in (-1.0, 1.0):
-        center = grasp[:2] + side * (opening + 0.008) * u
-        corners = [center + a * 0.01 * u + b * 0.013 * v for a in (-1, 1) for b in (-1, 1)] + [center]
-        for platform in env.platforms:
-            if fingertip_z < platform.top_z + 0.003 and any(platform.rect.contains(c, margin=-0.003) for c in corners):
-                return False
-    return True
-
-
 def grasp_point(env: "Bullet3DPlayEnv", geometry: ObjectGeometry) -> np.ndarray:
     """Fingertip-centre target for a top grasp: over the cup / block centre, low on the object."""
     if env.layout.obj.kind == "mug":
         xy = geometry.position[:2]
-        z = geometry.support_z + float(np.clip(0.45 * geometry.height, MIN_TIP_HEIGHT + 0.003, geometry.height - 0.015))
+        z = geometry.aabb_low[2] + float(np.clip(0.45 * geometry.height, MIN_TIP_HEIGHT + 0.003, geometry.height - 0.015))
     else:
         xy = geometry.center[:2]
-        z = geometry.support_z + float(np.clip(0.5 * geometry.height, MIN_TIP_HEIGHT, max(geometry.height - 0.008, MIN_TIP_HEIGHT)))
+        z = geometry.aabb_low[2] + float(np.clip(0.5 * geometry.height, MIN_TIP_HEIGHT, max(geometry.height - 0.008, MIN_TIP_HEIGHT)))
     return np.array([xy[0], xy[1], z])
 
 
@@ -408,11 +426,18 @@ def sample_from_families(
             options_by_family.append((family.weight, options))
     if not options_by_family:
         return None
-    weights = np.array([w for w, _ in options_by_family], dtype=float)
-    _, options = options_by_family[int(rng.choice(len(options_by_family), p=weights / weights.sum()))]
-    option_weights = np.array([o.weight for o in options], dtype=float)
-    option = options[int(rng.choice(len(options), p=option_weights / option_weights.sum()))]
-    return option.build(rng, retreat)
+    while options_by_family:
+        weights = np.array([w for w, _ in options_by_family], dtype=float)
+        family_index = int(rng.choice(len(options_by_family), p=weights / weights.sum()))
+        options = options_by_family[family_index][1]
+        option_weights = np.array([o.weight for o in options], dtype=float)
+        option = options.pop(int(rng.choice(len(options), p=option_weights / option_weights.sum())))
+        primitive = option.build(rng, retreat)
+        if primitive is not None:
+            return primitive
+        if not options:  # every option of that family turned out infeasible once parameterised
+            options_by_family.pop(family_index)
+    return None
 
 
 @dataclass
@@ -421,16 +446,22 @@ class PushFamily(PrimitiveFamily):
 
     weight: float = 1.0
     min_object_travel: float = 0.03
+    #: Table axes pushes may follow (the playroom pushes along x only, as the reference).
+    axes: tuple[int, ...] = (0, 1)
 
     def options(self, env: "Bullet3DPlayEnv") -> list[PrimitiveOption]:
         if not object_ready(env):
             return []
         geometry = object_geometry(env)
         region = support_region(env, geometry)
+        if region is None or (geometry.support is not None and env.layout.obj.kind == "mug"):
+            return []  # a mug on a platform strip catches its handle on the wall: it is only lifted down
         center_ray = geometry.center[:2] - env.floor.center
         options = []
         for dir_name, direction in DIRECTIONS.items():
             axis = 0 if direction[0] != 0 else 1
+            if axis not in self.axes:
+                continue
             plan = self._plan(env, geometry, region, direction, axis)
             if plan is None:
                 continue
@@ -459,9 +490,10 @@ class PushFamily(PrimitiveFamily):
         """(standoff xy, push z, max ee travel) or None when there is no room for a push this way."""
         extent = float(geometry.aabb_high[axis] - geometry.aabb_low[axis])
         if env.layout.obj.kind == "mug":
-            # push through the cup's axis, never onto the handle (a finger could hook into it)
+            # push through the cup's axis with the handle ahead: a handle beside or behind the cup swings
+            # into the fingers as the cup turns and can hook onto them
             handle = geometry.rotation[:2, 1]
-            if float(np.dot(handle, -direction)) > np.cos(np.deg2rad(55.0)):
+            if float(np.dot(handle, direction)) < np.cos(np.deg2rad(75.0)):
                 return None
             line_point = geometry.position[:2]
         else:
@@ -469,15 +501,8 @@ class PushFamily(PrimitiveFamily):
         standoff = line_point - direction * 1.3 * extent
         standoff[1 - axis] = line_point[1 - axis]
         push_z = geometry.support_z + MIN_TIP_HEIGHT
-        # the fingers (about +-2.5 cm) must fit at the standoff: on this support, or beyond its outer edge
-        # where only (robot-transparent) walls are
-        finger_box = np.array([0.022, 0.022])
-        on_support = region.contains(standoff - finger_box) and region.contains(standoff + finger_box)
-        beyond_wall = not scene.SURFACE.contains(standoff, margin=-finger_box[0])  # all of it past the edge
-        if not (on_support or beyond_wall):
-            if geometry.support is None or not self._standoff_clear_of_platforms(env, standoff, push_z):
-                return None
-        if not scene.SURFACE.contains(standoff, margin=-0.045):  # inside the action bounds
+        # walls and platforms do not collide with the robot: the standoff only has to be a valid action
+        if not scene.SURFACE.contains(standoff, margin=-0.045):
             return None
         # how far the object can travel and stay on its support (or, leaving a platform, on the floor); pushed
         # objects may turn, so their footprint is taken as the circle they sweep around the push line
@@ -492,13 +517,27 @@ class PushFamily(PrimitiveFamily):
             room = c - (target_region.low[axis] + radius + 0.005)
         if room < self.min_object_travel:
             return None
-        gap = self._gap_to_object(env, geometry, standoff, push_z, direction)
+        gap = self._gap_to_object(env, geometry, standoff, push_z, direction, self._finger_lanes(env))
         if gap is None:
             gap = 1.3 * extent - extent / 2 - FINGER_HALF_THICKNESS
         return standoff, push_z, room + gap, gap
 
     @staticmethod
-    def _gap_to_object(env, geometry: ObjectGeometry, standoff: np.ndarray, push_z: float, direction: np.ndarray):
+    def push_gripper(env) -> float:
+        """Block: the reference's mostly-closed 210/255. Mug: fully closed (the handle bar could slip into the
+        reference's 1.4 cm finger gap and hook the mug)."""
+        return PUSH_GRIPPER if env.layout.obj.kind != "mug" else 1.0
+
+    def _finger_lanes(self, env) -> tuple[float, ...]:
+        """Lateral offsets (from the push line) covered by the finger fronts."""
+        half_gap = (1.0 - self.push_gripper(env)) * 0.04
+        if half_gap < 0.01:
+            return (-0.018, -0.009, 0.0, 0.009, 0.018)
+        return tuple(side * (half_gap + d) for side in (-1.0, 1.0) for d in (0.001, 0.006, 0.011))
+
+    @staticmethod
+    def _gap_to_object(env, geometry: ObjectGeometry, standoff: np.ndarray, push_z: float, direction: np.ndarray,
+                       lanes: tuple[float, ...]):
         """Free travel of the finger front from the standoff to the object, by rays over the finger area."""
         side = np.array([-direction[1], direction[0]])
         starts, ends = [], []
@@ -506,7 +545,7 @@ class PushFamily(PrimitiveFamily):
             z = push_z + dz
             if z > geometry.top_z - 0.002:
                 continue
-            for lateral in (-0.018, -0.009, 0.0, 0.009, 0.018):
+            for lateral in lanes:
                 xy = standoff + side * lateral
                 starts.append([xy[0], xy[1], z])
                 end = xy + direction * 0.25
@@ -519,13 +558,10 @@ class PushFamily(PrimitiveFamily):
             return None
         return max(min(fractions) * 0.25 - FINGER_HALF_THICKNESS, 0.0)
 
-    @staticmethod
-    def _standoff_clear_of_platforms(env, standoff: np.ndarray, push_z: float) -> bool:
-        return all(not pf.rect.contains(standoff, margin=-0.02) or push_z > pf.top_z for pf in env.platforms)
-
     def _build(self, env, geometry: ObjectGeometry, direction, plan, dir_name: str, rng, retreat: bool):
         standoff, push_z, max_travel, gap = plan
-        travel = min(motion_distance(rng), max_travel)
+        steps, speed = int(rng.integers(10, 25)), float(rng.uniform(0.075, 0.15))
+        travel = min(steps * speed * 0.1, max_travel)
         travel = max(travel, gap + self.min_object_travel)
         yaw = yaw_for_closing_direction(float(np.arctan2(direction[1], direction[0]) + np.pi / 2), standoff)
         safe_z = max(geometry.top_z, push_z) + SAFE_CLEARANCE
@@ -535,16 +571,22 @@ class PushFamily(PrimitiveFamily):
                                 rng.uniform(0.06, 0.1))
         retreat_dir /= np.linalg.norm(retreat_dir)
         retreat_offset = retreat_dir * retreat_distance(rng)
-        obstacles = env.wall_ids + [pid for pid, pf in zip(env.platform_ids, env.platforms) if pf is not geometry.support]
+        obstacles = env.static_obstacle_ids(exclude_platform=geometry.support)
+        gripper = self.push_gripper(env)
         stages = [
-            rise_stage(safe_z, PUSH_GRIPPER),
-            Stage("reach_above", fixed([standoff[0], standoff[1], safe_z], yaw, PUSH_GRIPPER), REACH_TIMEOUT,
+            rise_stage(safe_z, gripper),
+            Stage("reach_above", fixed([standoff[0], standoff[1], safe_z], yaw, gripper), REACH_TIMEOUT,
                   reached(WAYPOINT_TOLERANCE)),
-            Stage("reach", fixed(start, yaw, PUSH_GRIPPER), REACH_TIMEOUT, reached(), required=True),
-            Stage("push", fixed(end, yaw, PUSH_GRIPPER), MOTION_TIMEOUT,
-                  any_of(reached(), lambda e, t: e.object_touches(obstacles))),
-            Stage("wait", hold_here(PUSH_GRIPPER, yaw), WAIT_STEPS, after_motion=True),
-            Stage("retreat", relative_move(retreat_offset, PUSH_GRIPPER, yaw), MOTION_TIMEOUT,
+            Stage("reach", fixed(start, yaw, gripper), REACH_TIMEOUT, reached(), required=True),
+            Stage("push", fixed(end, yaw, gripper), MOTION_TIMEOUT,
+                  any_of(reached(), blocked_toward(obstacles, direction)),
+                  # the light mug spins off a fast push; it is pushed at the sampled speed instead
+                  moving=constant_velocity(start, end, speed) if env.layout.obj.kind == "mug" else None),
+            Stage("wait", hold_here(gripper, yaw), WAIT_STEPS, after_motion=True),
+            # straight back first, so an object the hand leans on (tall mugs) is not dragged up
+            Stage("back_off", relative_move(np.append(-direction * 0.03, 0.0), gripper, yaw), 8,
+                  reached(WAYPOINT_TOLERANCE), after_motion=True),
+            Stage("retreat", relative_move(retreat_offset, gripper, yaw), MOTION_TIMEOUT,
                   reached(WAYPOINT_TOLERANCE), after_motion=True),
         ]
         return StagedPrimitive(f"push_{dir_name}", stages, retreat=retreat)
@@ -572,14 +614,15 @@ def release_stage(target: Callable[["Bullet3DPlayEnv"], Target]) -> Stage:
 
 
 def grasp_stages(env: "Bullet3DPlayEnv", geometry: ObjectGeometry, grasp: np.ndarray, yaw: float,
-                 approach_height: float, width: float) -> list[Stage]:
-    """rise -> above the grasp point -> descend (open) -> close until both fingers hold it (<= 20 steps)."""
+                 approach_height: float, width: float, open_gripper: float = 0.0) -> list[Stage]:
+    """rise -> above the grasp point -> descend (open to `open_gripper`) -> close until both fingers hold it
+    (<= 20 steps)."""
     safe_z = geometry.top_z + SAFE_CLEARANCE
     above = np.array([grasp[0], grasp[1], max(grasp[2] + approach_height, safe_z)])
     return [
-        rise_stage(safe_z, 0.0),
-        Stage("reach_above", fixed(above, yaw, 0.0), REACH_TIMEOUT, reached(WAYPOINT_TOLERANCE)),
-        Stage("reach", fixed(grasp, yaw, 0.0), REACH_TIMEOUT, reached(0.003), required=True),
+        rise_stage(safe_z, open_gripper),
+        Stage("reach_above", fixed(above, yaw, open_gripper), REACH_TIMEOUT, reached(WAYPOINT_TOLERANCE)),
+        Stage("reach", fixed(grasp, yaw, open_gripper), REACH_TIMEOUT, reached(0.003), required=True),
         Stage("grasp", fixed(grasp, yaw, 1.0), GRASP_STEPS, grasped(width)),
         Stage("squeeze", hold_here(1.0, yaw), 2),
     ]
@@ -597,10 +640,10 @@ class TopRotateFamily(PrimitiveFamily):
         if not object_ready(env):
             return []
         geometry = object_geometry(env)
-        if geometry.support is not None or env.object_touches(env.wall_ids + env.platform_ids):
+        if geometry.support is not None or env.object_touches(env.static_obstacle_ids()):
             return []
         grasp = grasp_point(env, geometry)
-        axes = [a for a in horizontal_grasp_axes(env, geometry) if a[1] <= MAX_GRASP_WIDTH and fingers_clear(env, grasp, a[0])]
+        axes = [a for a in horizontal_grasp_axes(env, geometry) if a[1] <= MAX_GRASP_WIDTH]
         if not axes:
             return []
         options = []
@@ -660,7 +703,7 @@ class LiftPlaceFamily(PrimitiveFamily):
             return []
         geometry = object_geometry(env)
         grasp = grasp_point(env, geometry)
-        axes = [a for a in horizontal_grasp_axes(env, geometry) if a[1] <= MAX_GRASP_WIDTH and fingers_clear(env, grasp, a[0])]
+        axes = [a for a in horizontal_grasp_axes(env, geometry) if a[1] <= MAX_GRASP_WIDTH]
         if not axes:
             return []
         targets: list[tuple[np.ndarray | None, float, scene.Platform | None]] = []  # (xy, weight, platform)

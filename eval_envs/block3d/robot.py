@@ -122,13 +122,17 @@ class EndEffectorState:
 class PandaRobot:
     """A fixed-base Panda in one pybullet client, with the joint-space end-effector controller."""
 
-    def __init__(self, client: int, base_position: tuple[float, float, float] = ROBOT_BASE_POSITION):
+    def __init__(
+        self, client: int, base_position: tuple[float, float, float] = ROBOT_BASE_POSITION, visuals: bool = True
+    ):
+        """`visuals=False` skips the visual meshes (5x faster to load; nothing to render then)."""
         self.client = client
         self.body = p.loadURDF(
             "franka_panda/panda.urdf",
             base_position,
             (0.0, 0.0, 0.0, 1.0),
             useFixedBase=True,
+            flags=0 if visuals else p.URDF_IGNORE_VISUAL_SHAPES,
             physicsClientId=client,
         )
         self.posture_q = np.array(REST_ARM_Q)

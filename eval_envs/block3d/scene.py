@@ -33,6 +33,8 @@ PLATFORM_HEIGHT = 0.16 / 3.0
 PLATFORM_DEPTH = 0.08
 
 OBJECT_FRICTION = 2.0
+#: The mug keeps its URDF friction: at 2.0 the light cup rolls around the fingers that push it.
+MUG_FRICTION = 1.0
 OBJECT_LINEAR_DAMPING = 1.0
 OBJECT_ANGULAR_DAMPING = 1.0
 
@@ -130,6 +132,14 @@ def _static_box(client: int, half_extents, position, rgba, collide: bool = True)
     return p.createMultiBody(0.0, col, vis, list(position), physicsClientId=client)
 
 
+def disable_robot_collisions(client: int, robot_body: int, body: int) -> None:
+    """The robot passes through `body` (the reference does this for its walls and platforms: the scripted
+    approaches never have to route around them, while objects still collide with them)."""
+    for robot_link in range(-1, p.getNumJoints(robot_body, physicsClientId=client)):
+        for link in range(-1, p.getNumJoints(body, physicsClientId=client)):
+            p.setCollisionFilterPair(robot_body, body, robot_link, link, 0, physicsClientId=client)
+
+
 def build_table(client: int, robot_body: int) -> tuple[int, list[int]]:
     """Table slab (top at z=0) and the four border walls. Returns (table id, wall ids)."""
     table = _static_box(client, (0.55, 0.55, 0.025), (0.4, 0.1, TABLE_TOP_Z - 0.025), (0.75, 0.6, 0.45, 1.0))
@@ -150,8 +160,7 @@ def build_table(client: int, robot_body: int) -> tuple[int, list[int]]:
     for half, pos in wall_specs:
         wall = _static_box(client, half, pos, (0.55, 0.4, 0.3, 1.0))
         p.changeDynamics(wall, -1, lateralFriction=TABLE_FRICTION, physicsClientId=client)
-        for link in range(-1, p.getNumJoints(robot_body, physicsClientId=client)):
-            p.setCollisionFilterPair(robot_body, wall, link, -1, 0, physicsClientId=client)
+        disable_robot_collisions(client, robot_body, wall)
         walls.append(wall)
     return table, walls
 
@@ -163,17 +172,16 @@ def build_platforms(client: int, robot_body: int) -> list[int]:
         pos = (*platform.rect.center, TABLE_TOP_Z + PLATFORM_HEIGHT / 2)
         body = _static_box(client, half, pos, (0.5, 0.55, 0.7, 1.0))
         p.changeDynamics(body, -1, lateralFriction=TABLE_FRICTION, physicsClientId=client)
-        for link in range(-1, 7):
-            p.setCollisionFilterPair(robot_body, body, link, -1, 0, physicsClientId=client)
+        disable_robot_collisions(client, robot_body, body)
         ids.append(body)
     return ids
 
 
-def _dynamic_object_settings(client: int, body: int) -> None:
+def _dynamic_object_settings(client: int, body: int, friction: float = OBJECT_FRICTION) -> None:
     p.changeDynamics(
         body,
         -1,
-        lateralFriction=OBJECT_FRICTION,
+        lateralFriction=friction,
         linearDamping=OBJECT_LINEAR_DAMPING,
         angularDamping=OBJECT_ANGULAR_DAMPING,
         physicsClientId=client,
@@ -193,16 +201,17 @@ def mug_global_scaling(scale: float) -> float:
     return float(scale) * MUG_BASE_SCALING
 
 
-def create_mug(client: int, scale: float, mass: float, position, quaternion) -> int:
+def create_mug(client: int, scale: float, mass: float, position, quaternion, visuals: bool = True) -> int:
     body = p.loadURDF(
         "objects/mug.urdf",
         list(position),
         list(quaternion),
         globalScaling=mug_global_scaling(scale),
+        flags=0 if visuals else p.URDF_IGNORE_VISUAL_SHAPES,
         physicsClientId=client,
     )
     p.changeDynamics(body, -1, mass=float(mass), physicsClientId=client)
-    _dynamic_object_settings(client, body)
+    _dynamic_object_settings(client, body, MUG_FRICTION)
     return body
 
 
@@ -229,9 +238,9 @@ class Camera:
     """A fixed third-person view of the play surface for TinyRenderer."""
 
     target: tuple[float, float, float] = (0.4, -0.01, 0.0)
-    distance: float = 0.95
+    distance: float = 0.8
     yaw: float = 0.0
-    pitch: float = -50.0
+    pitch: float = -55.0
     fov: float = 50.0
 
     def render(self, client: int, width: int, height: int) -> np.ndarray:
