@@ -27,19 +27,72 @@ from pathlib import Path
 
 import numpy as np
 
-# Paper Table 2 (scripted play) and Table 3, Block2D, success in %: (mean, std-err) over 3 seeds.
-PAPER_BLOCK2D = {
-    "play_gcbc": [(74.4, 4.4), (84.5, 2.9), (30.0, 4.8), (18.6, 3.4), (47.8, 2.6), (72.8, 3.8), (37.3, 1.0)],
-    "play_lmp": [(87.5, 1.5), (89.9, 1.0), (36.5, 8.5), (17.9, 4.0), (42.0, 2.6), (81.0, 2.0), (29.0, 2.7)],
-    "plato_r": [(83.9, 4.0), (86.6, 6.12), (25.4, 4.5), (38.1, 0.5), (50.2, 4.0), (79.4, 2.6), (44.2, 2.7)],
-    "plato_pre": [(95.9, 1.9), (95.7, 1.0), (66.0, 11.9), (67.1, 7.4), (80.9, 7.1), (84.3, 1.6), (59.0, 0.9)],
-    "plato": [(99.1, 0.5), (98.8, 1.2), (69.0, 3.8), (81.4, 3.0), (71.5, 2.3), (86.9, 3.6), (73.8, 1.0)],
-    "plato_fc4": [(100, None), (95.9, None), (61.3, None), (57.0, None), (78.4, None), (93.0, None), (68.3, None)],
-    "plato_fc8": [(97.0, None), (96.7, None), (35.0, None), (65.6, None), (80.4, None), (95.6, None), (48.7, None)],
-    "plato_fc12": [(94.8, None), (100, None), (61.5, None), (10.1, None), (60.8, None), (92.3, None), (63.6, None)],
+def _table(columns: list[str], rows: dict[str, list]) -> dict[str, dict[str, tuple[float, float | None]]]:
+    """{method: {primitive: (mean, std-err)}} from a paper table given column by column."""
+    return {m: {c: (v if isinstance(v, tuple) else (v, None)) for c, v in zip(columns, vals, strict=True)}
+            for m, vals in rows.items()}
+
+
+# The paper's success rates in %, mean(std-err) over 3 seeds (Tables 2-7; Table 3 rows are single seeds).
+PAPER = {
+    "block2d": _table(
+        ["push_left", "push_right", "pull_left", "pull_right", "lift", "tip", "side_rotate"],
+        {
+            "play_gcbc": [(74.4, 4.4), (84.5, 2.9), (30.0, 4.8), (18.6, 3.4), (47.8, 2.6), (72.8, 3.8), (37.3, 1.0)],
+            "play_lmp": [(87.5, 1.5), (89.9, 1.0), (36.5, 8.5), (17.9, 4.0), (42.0, 2.6), (81.0, 2.0), (29.0, 2.7)],
+            "plato_r": [(83.9, 4.0), (86.6, 6.12), (25.4, 4.5), (38.1, 0.5), (50.2, 4.0), (79.4, 2.6), (44.2, 2.7)],
+            "plato_pre": [(95.9, 1.9), (95.7, 1.0), (66.0, 11.9), (67.1, 7.4), (80.9, 7.1), (84.3, 1.6), (59.0, 0.9)],
+            "plato": [(99.1, 0.5), (98.8, 1.2), (69.0, 3.8), (81.4, 3.0), (71.5, 2.3), (86.9, 3.6), (73.8, 1.0)],
+            "plato_fc4": [100, 95.9, 61.3, 57.0, 78.4, 93.0, 68.3],
+            "plato_fc8": [97.0, 96.7, 35.0, 65.6, 80.4, 95.6, 48.7],
+            "plato_fc12": [94.8, 100, 61.5, 10.1, 60.8, 92.3, 63.6],
+        },
+    ),
+    "block3d_flat": _table(  # Table 4; Rotate(+) = counter-clockwise seen from above = top_rotate_left
+        ["push_forward", "push_left", "push_backward", "push_right", "top_rotate_left", "top_rotate_right"],
+        {
+            "play_gcbc": [(71.3, 3.0), (65.7, 10.0), (57.5, 11.2), (50.1, 7.8), (53.7, 2.6), (42.4, 1.9)],
+            "play_lmp": [(68.0, 4.5), (63.0, 4.4), (50.6, 2.3), (28.0, 9.0), (39.6, 3.2), (40.7, 3.4)],
+            "plato": [(77.4, 4.3), (89.4, 5.5), (74.0, 4.7), (84.0, 5.0), (83.3, 4.4), (78.6, 6.7)],
+        },
+    ),
+    "block3d_platforms": _table(  # Table 5
+        ["push_forward", "push_left", "push_backward", "push_right", "lift_forward", "lift_left", "lift_backward",
+         "lift_right"],
+        {
+            "play_gcbc": [(95.5, 1.5), (69.7, 10.4), (81.8, 6.7), (83.4, 5.6), (18.2, 10), (40.8, 11.4), (31.9, 2.3),
+                          (24.6, 9.8)],
+            "play_lmp": [(84.7, 7.3), (85.3, 3.4), (90, 2.9), (91.2, 2.6), (47.2, 5.6), (55.1, 4.6), (48.6, 10.9),
+                         (51.8, 13.6)],
+            "plato": [(98.3, 0.4), (97.2, 1.4), (97.8, 2.2), (99.7, 0.3), (75.6, 1.9), (94.0, 2.0), (81.0, 1.1),
+                      (92.8, 1.7)],
+        },
+    ),
+    "mug3d_platforms": _table(  # Table 6 (first block)
+        ["push_forward", "push_left", "push_backward", "push_right", "mug_rotate_left", "mug_rotate_right",
+         "lift_forward", "lift_left", "lift_backward", "lift_right"],
+        {
+            "play_gcbc": [(83.7, 1.3), (91.3, 1.5), (86.3, 5.4), (93.0, 2.5), (78.7, 5.8), (81.0, 0.6), (11.1, 6.4),
+                          (27.7, 2.7), (4.4, 2.5), (20.6, 1.3)],
+            "play_lmp": [(85.0, 2.6), (87.6, 3.8), (89.9, 0.6), (90.6, 3.1), (51.3, 5.2), (63.3, 3.2), (59.3, 5.8),
+                         (74.3, 4.7), (51.7, 6.6), (64.8, 5.3)],
+            "plato": [(94.7, 0.9), (92.0, 2.1), (97.2, 1.0), (98.7, 0.7), (81.3, 2.5), (86.3, 6.1), (81.7, 0.3),
+                      (84.3, 3.0), (76.7, 10), (85.2, 3.6)],
+        },
+    ),
+    "playroom3d": _table(  # Table 7 (the paper's buttons 1 and 2 are our button_press_1 and _2)
+        ["push_left", "push_right", "cabinet_open", "cabinet_close", "drawer_open", "drawer_close", "to_cabinet",
+         "to_drawer", "from_cabinet", "from_drawer", "button_press_1", "button_press_2"],
+        {
+            "play_gcbc": [(29.1, 3.5), (52.9, 4.0), (47.7, 21.4), (1.2, 1.2), (86.7, 6.4), (22.5, 11), (52.2, 12),
+                          (60.6, 10), (6.3, 4.1), (3.7, 0.3), (68.7, 11), (66.7, 18)],
+            "play_lmp": [(25.5, 2.5), (60.3, 10.5), (61.2, 8.3), (0, 0), (65.3, 13), (27.2, 13), (34.7, 6.2),
+                         (45.5, 7.1), (1.0, 1.0), (19.7, 6.5), (63.2, 9.2), (42.3, 13)],
+            "plato": [(76.3, 15), (66.7, 15), (100, 0), 78.7, (100, 0), (100, 0), (77.3, 3.7), (60.4, 2.0),
+                      (11.7, 1.8), (58.3, 3.5), (70.9, 2.1), (100, 0)],
+        },
+    ),
 }
-PAPER_COLUMNS = ["push_left", "push_right", "pull_left", "pull_right", "lift", "tip", "side_rotate"]
-PAPER = {"block2d": PAPER_BLOCK2D}
 
 #: method name -> (policy type, extra --policy.* arguments)
 METHODS: dict[str, tuple[str, list[str]]] = {
@@ -277,10 +330,12 @@ def write_report(cfg: BenchmarkConfig, dataset: Path, results: dict[str, list[di
         cells.append(_cell(*_mean_stderr(averages)))
         label = LABELS.get(name, name)
         ours.append(f"| {label} (ours, {len(evals)} seed{'s' if len(evals) > 1 else ''}) | " + " | ".join(cells) + " |")
-        if name in paper and tasks == PAPER_COLUMNS:
+        if name in paper:
             row = paper[name]
-            avg = np.mean([m for m, _ in row])
-            theirs.append(f"| {label} (paper) | " + " | ".join(_cell(m, s) for m, s in row) + f" | {avg:.1f} |")
+            known = [row[t][0] for t in tasks if t in row]
+            avg = f"{np.mean(known):.1f}" + ("" if len(known) == len(tasks) else " (of the paper's columns)")
+            theirs.append(f"| {label} (paper) | " + " | ".join(_cell(*row[t]) if t in row else "—" for t in tasks)
+                          + f" | {avg} |")
     summary = summarize(dataset)
     trivial = trivial_goal_fraction(cfg.env, tasks, cfg.eval_episodes)
     curves = plot_training_curves(

@@ -219,3 +219,24 @@ def test_fast_trainer_resumes_from_its_last_checkpoint(synthetic_dataset, tmp_pa
     assert step["step"] == 20
     with pytest.raises(FileNotFoundError, match="--resume"):
         train(TrainConfig(steps=5, resume=True, **{**common, "output_dir": tmp_path / "none"}), show_progress=False)
+
+
+@pytest.mark.parametrize("policy_type", POLICIES)
+def test_the_action_decoder_does_not_see_the_robot_velocity_by_default(synthetic_dataset, policy_type):
+    policy, *_ = build(policy_type, synthetic_dataset)
+    assert policy.config.proprio_velocity_indices == [2, 3]  # from the names x, y, vx, vy, grab
+    assert policy.config.policy_proprio_indices == [0, 1, 4]
+    policy.eval()
+    batch = {"observation.state": torch.randn(2, 5), "observation.environment_state": torch.randn(2, 8),
+             GOAL: torch.randn(2, 8)}
+    a = policy.select_action(batch)
+    policy.reset()
+    moved = {**batch, "observation.state": batch["observation.state"].clone()}
+    moved["observation.state"][:, 2:4] += 5.0
+    b = policy.select_action(moved)
+    if policy_type == "play_lmp":  # Play-LMP's prior sees the whole robot state (as in the paper)
+        assert not torch.allclose(a, b)
+    else:
+        assert torch.allclose(a, b)
+    seeing, *_ = build(policy_type, synthetic_dataset, policy_sees_velocity="true")
+    assert seeing.config.policy_proprio_indices == [0, 1, 2, 3, 4]

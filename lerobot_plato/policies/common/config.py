@@ -6,6 +6,8 @@ Defaults are the paper's Table 1 for Block2D with scripted play and the authors'
 
 from __future__ import annotations
 
+import logging
+import re
 from dataclasses import dataclass, field
 
 from lerobot.configs import FeatureType, NormalizationMode, PolicyFeature, PreTrainedConfig
@@ -16,6 +18,13 @@ from lerobot_plato.columns import ACTION, CONTACT, ENV_STATE, GOAL, STATE
 #: inputs the play policies read; `observation.contact` is a training label only, `observation.goal` comes from the
 #: goal-conditioned env at evaluation (hindsight goals are taken from the data during training)
 KNOWN_INPUTS = (STATE, ENV_STATE, GOAL, CONTACT)
+
+VELOCITY_NAME = re.compile(r"velocity|(^|_)v[xyz]$")
+
+
+def velocity_indices(proprio_names: list[str]) -> list[int]:
+    """Positions of the robot-velocity dimensions among the proprio names (ego_vx, ee_velocity_y, ...)."""
+    return [i for i, name in enumerate(proprio_names) if VELOCITY_NAME.search(name)]
 
 
 @dataclass
@@ -29,6 +38,13 @@ class PlayPolicyConfig(PreTrainedConfig):
         policy_hidden_size: width of the policy GRU (2 layers) and of its MLP head.
         object_state_noise_std: std of Gaussian noise added to the (normalised) object-state inputs during training,
             the augmentation the paper uses for sim-to-real transfer (BlockReal); 0 disables it.
+        policy_sees_velocity: whether the action decoder (the GRU policy) gets the robot's velocity. Off by default:
+            the robot follows its target actions through a fixed P-law, so its velocity is a copy of the previous
+            command and a decoder that sees it learns to continue whatever it is doing ("copycat"), which freezes
+            it at rest at test time (measured on Block2D: PLATO push 3% with it, 95% without). The posterior and
+            the prior still see the full robot state.
+        proprio_velocity_indices: which `observation.state` dimensions are velocities; None = found from the
+            dataset's dimension names (names containing "velocity", or vx, vy, vz alone or after an underscore).
         optimizer_lr: Adam learning rate (the reference's 3.9e-7 per sample times batch 1024).
         optimizer_weight_decay: Adam L2 penalty (Adam's `weight_decay`, not AdamW's).
         optimizer_grad_clip_norm: gradient-norm clip used by `lerobot-train` and the fast trainer; the reference does
@@ -41,6 +57,8 @@ class PlayPolicyConfig(PreTrainedConfig):
     replan_horizon: int = 20
     policy_hidden_size: int = 64
     object_state_noise_std: float = 0.0
+    policy_sees_velocity: bool = False
+    proprio_velocity_indices: list[int] | None = None
 
     optimizer_lr: float = 4e-4
     optimizer_weight_decay: float = 5e-6
@@ -79,6 +97,20 @@ class PlayPolicyConfig(PreTrainedConfig):
     @property
     def action_dim(self) -> int:
         return self.output_features[ACTION].shape[0]
+
+    @property
+    def policy_proprio_indices(self) -> list[int]:
+        """The `observation.state` dimensions the action decoder sees."""
+        hidden = set() if self.policy_sees_velocity else set(self.proprio_velocity_indices or [])
+        return [i for i in range(self.proprio_dim) if i not in hidden]
+
+    def set_dataset_feature_metadata(self, features: dict[str, dict]) -> None:
+        """Called by LeRobot's `make_policy` with the dataset's features: find the velocity dimensions by name."""
+        if self.proprio_velocity_indices is None:
+            names = (features.get(STATE) or {}).get("names") or []
+            self.proprio_velocity_indices = velocity_indices(list(names))
+            if not names and not self.policy_sees_velocity:
+                logging.warning("%s has no dimension names: no velocity is hidden from the policy", STATE)
 
     def validate_features(self) -> None:
         """Keep the state-based inputs, drop the contact label, add the goal; refuse anything else."""

@@ -84,6 +84,18 @@ def add_object_noise(objects: Tensor, std: float, training: bool) -> Tensor:
     return objects + std * torch.randn_like(objects) if training and std > 0 else objects
 
 
+class ProprioSelect(nn.Module):
+    """The robot-state dimensions the action decoder sees (all but the velocities, by default)."""
+
+    def __init__(self, keep: list[int], total: int):
+        super().__init__()
+        self.all = len(keep) == total
+        self.register_buffer("keep", torch.tensor(keep, dtype=torch.long), persistent=False)
+
+    def forward(self, proprio: Tensor) -> Tensor:
+        return proprio if self.all else proprio.index_select(-1, self.keep)
+
+
 def masked_mae(prediction: Tensor, target: Tensor, valid: Tensor | None = None) -> Tensor:
     """Per-sample mean absolute error over valid steps: (B, T, A), (B, T, A), (B, T) bool -> (B,)."""
     err = (prediction - target).abs().mean(dim=-1)  # (B, T)

@@ -85,6 +85,7 @@ class PlatoConfig(LatentPlanConfig):
 
     def set_dataset_feature_metadata(self, features: dict[str, dict]) -> None:
         """Called by LeRobot's `make_policy` with the dataset's features: PLATO needs the contact column."""
+        super().set_dataset_feature_metadata(features)
         if CONTACT not in features:
             raise ValueError(
                 f"PLATO segments play into interactions from the per-frame contact column {CONTACT!r}, which this "

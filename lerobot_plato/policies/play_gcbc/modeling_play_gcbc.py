@@ -9,7 +9,13 @@ from __future__ import annotations
 import torch
 from torch import Tensor, nn
 
-from lerobot_plato.policies.common.networks import RecurrentPolicy, add_object_noise, masked_mae, weighted_mean
+from lerobot_plato.policies.common.networks import (
+    ProprioSelect,
+    RecurrentPolicy,
+    add_object_noise,
+    masked_mae,
+    weighted_mean,
+)
 from lerobot_plato.policies.common.policy import PlayPolicy, WindowSample, window_sample_from_batch
 from lerobot_plato.policies.play_gcbc.configuration_play_gcbc import PlayGcbcConfig
 
@@ -18,14 +24,15 @@ class PlayGcbcModel(nn.Module):
     def __init__(self, config: PlayGcbcConfig):
         super().__init__()
         self.config = config
-        in_dim = config.proprio_dim + 2 * config.object_dim
+        self.policy_proprio = ProprioSelect(config.policy_proprio_indices, config.proprio_dim)
+        in_dim = len(config.policy_proprio_indices) + 2 * config.object_dim
         self.policy = RecurrentPolicy(in_dim, config.policy_hidden_size, config.action_dim, head_hidden_layers=2)
 
     def plan(self, proprio: Tensor, objects: Tensor, goal: Tensor) -> None:
         return None
 
     def act(self, proprio, objects, goal, plan, hidden):
-        actions, hidden = self.policy(torch.cat([proprio, objects, goal], dim=-1)[:, None], hidden)
+        actions, hidden = self.policy(torch.cat([self.policy_proprio(proprio), objects, goal], dim=-1)[:, None], hidden)
         return actions[:, 0], hidden
 
     def loss(self, sample: WindowSample) -> tuple[Tensor, dict]:
@@ -33,7 +40,7 @@ class PlayGcbcModel(nn.Module):
         steps = w.action.shape[1] - 1  # the last frame is the goal
         objects = add_object_noise(w.environment_state[:, :steps], self.config.object_state_noise_std, self.training)
         goal = sample.goal[:, None].expand(-1, steps, -1)
-        predicted, _ = self.policy(torch.cat([w.state[:, :steps], objects, goal], dim=-1))
+        predicted, _ = self.policy(torch.cat([self.policy_proprio(w.state[:, :steps]), objects, goal], dim=-1))
         mae = weighted_mean(masked_mae(predicted, w.action[:, :steps], w.valid[:, :steps]), sample.weight)
         return mae, {"action_mae": mae.item(), **sample.diagnostics}
 

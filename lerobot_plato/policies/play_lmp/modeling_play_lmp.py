@@ -16,6 +16,7 @@ from torch.distributions import Normal
 
 from lerobot_plato.policies.common.config import LatentPlanConfig
 from lerobot_plato.policies.common.networks import (
+    ProprioSelect,
     RecurrentPolicy,
     SequenceEncoder,
     add_object_noise,
@@ -38,7 +39,9 @@ class LatentPlanModel(nn.Module, abc.ABC):
         p, o, a, z = config.proprio_dim, config.object_dim, config.action_dim, config.latent_dim
         self.posterior = SequenceEncoder(p + o, config.posterior_hidden_size, z, readout=config.posterior_readout)
         self.prior = mlp(prior_in_dim, [config.prior_width] * 3, 2 * z)
-        self.policy = RecurrentPolicy(p + 2 * o + z, config.policy_hidden_size, a, head_hidden_layers=1)
+        self.policy_proprio = ProprioSelect(config.policy_proprio_indices, p)
+        policy_in = len(config.policy_proprio_indices) + 2 * o + z
+        self.policy = RecurrentPolicy(policy_in, config.policy_hidden_size, a, head_hidden_layers=1)
 
     @abc.abstractmethod
     def prior_inputs(self, proprio: Tensor, objects: Tensor, goal: Tensor) -> Tensor:
@@ -52,7 +55,8 @@ class LatentPlanModel(nn.Module, abc.ABC):
         return self.prior_distribution(proprio, objects, goal).mean
 
     def act(self, proprio, objects, goal, plan, hidden):
-        actions, hidden = self.policy(torch.cat([proprio, objects, goal, plan], dim=-1)[:, None], hidden)
+        inputs = torch.cat([self.policy_proprio(proprio), objects, goal, plan], dim=-1)[:, None]
+        actions, hidden = self.policy(inputs, hidden)
         return actions[:, 0], hidden
 
     def noisy_objects(self, objects: Tensor) -> Tensor:
@@ -73,7 +77,7 @@ class LatentPlanModel(nn.Module, abc.ABC):
             [
                 torch.cat(
                     [
-                        w.state[:, :steps],
+                        self.policy_proprio(w.state[:, :steps]),
                         self.noisy_objects(w.environment_state[:, :steps]),
                         g[:, None].expand(-1, steps, -1),
                         z[:, None].expand(-1, steps, -1),
