@@ -102,6 +102,36 @@ METHODS: dict[str, tuple[str, list[str]]] = {
     "play_lmp": ("play_lmp", []),
     "play_gcbc": ("play_gcbc", []),
 }
+
+def _table1(horizon_s: dict[str, float], hidden: dict[str, int], beta: dict[str, float], latent: int,
+            posterior: int, prior: int) -> dict[str, list[str]]:
+    """Table 1 hyperparameters of one 3D env as --policy.* arguments per method (H in seconds, 10 Hz)."""
+    out = {}
+    for method in ("play_gcbc", "play_lmp", "plato"):
+        args = [f"--policy.horizon={round(10 * horizon_s[method])}", f"--policy.policy_hidden_size={hidden[method]}"]
+        if method != "play_gcbc":
+            args += [f"--policy.beta={beta[method]}", f"--policy.latent_dim={latent}",
+                     f"--policy.posterior_hidden_size={posterior}", f"--policy.prior_width={prior}"]
+        if method == "plato":
+            args.append("--policy.max_contact_len=100")  # the 3D segmentation limit
+        out[method] = args
+    return out
+
+
+_H4 = {"play_gcbc": 4, "play_lmp": 4, "plato": 4}
+#: the paper's Table 1 per env and method (Block2D: the policies' own defaults)
+TABLE1: dict[str, dict[str, list[str]]] = {
+    "block2d": {},
+    "block3d_flat": _table1(_H4, {"play_gcbc": 128, "play_lmp": 128, "plato": 128},
+                            {"play_lmp": 1e-3, "plato": 1e-4}, 64, 128, 256),
+    "block3d_platforms": _table1({**_H4, "plato": 3}, {"play_gcbc": 128, "play_lmp": 128, "plato": 128},
+                                 {"play_lmp": 1e-4, "plato": 1e-4}, 64, 128, 256),
+    "mug3d_platforms": _table1(_H4, {"play_gcbc": 256, "play_lmp": 256, "plato": 256},
+                               {"play_lmp": 1e-4, "plato": 1e-4}, 64, 256, 256),
+    "playroom3d": _table1(_H4, {"play_gcbc": 256, "play_lmp": 256, "plato": 256},
+                          {"play_lmp": 1e-3, "plato": 1e-4}, 64, 256, 256),
+}
+
 LABELS = {"plato": "PLATO", "plato_pre": "PLATO-PRE", "plato_r": "PLATO-R", "play_lmp": "Play-LMP",
           "play_gcbc": "Play-GCBC"}
 
@@ -190,8 +220,10 @@ def plan_runs(cfg: BenchmarkConfig, dataset: Path) -> list[Run]:
     from dataset_builders.false_contact import add_false_contacts
 
     runs = []
+    table1 = TABLE1.get(cfg.env, {})
     for method in cfg.methods:
         policy_type, args = METHODS[method]
+        args = [*table1.get(policy_type, []), *args]
         runs += [Run(method, policy_type, seed, args, dataset) for seed in cfg.seeds]
     for fraction in cfg.false_contact:
         name = f"plato_fc{round(fraction * 100)}"
@@ -199,11 +231,11 @@ def plan_runs(cfg: BenchmarkConfig, dataset: Path) -> list[Run]:
         if not (root / "meta" / "info.json").exists():
             shutil.rmtree(root, ignore_errors=True)
             add_false_contacts(dataset, root, fraction, seed=0, repo_id=f"local/{name}")
-        runs.append(Run(name, "plato", cfg.seeds[0], [], root))
+        runs.append(Run(name, "plato", cfg.seeds[0], table1.get("plato", []), root))
     if cfg.object_noise > 0:
         noise = [f"--policy.object_state_noise_std={cfg.object_noise}"]
         for method in ("plato", "play_lmp"):
-            runs.append(Run(f"{method}_noise", method, cfg.seeds[0], noise, dataset))
+            runs.append(Run(f"{method}_noise", method, cfg.seeds[0], [*table1.get(method, []), *noise], dataset))
     return runs
 
 
