@@ -159,6 +159,7 @@ class BenchmarkConfig:
         workers: processes for the dataset recording.
         jobs: training/evaluation runs side by side (each on one CPU thread when training on the CPU).
         device: training device (None: CUDA if available).
+        policy_args: extra `--policy.<field>=<value>` for every run (after the Table 1 values).
     """
 
     env: str = "block2d"
@@ -178,6 +179,7 @@ class BenchmarkConfig:
     workers: int = 2
     jobs: int = 2
     device: str | None = None
+    policy_args: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         unknown = [m for m in self.methods if m not in METHODS]
@@ -223,7 +225,7 @@ def plan_runs(cfg: BenchmarkConfig, dataset: Path) -> list[Run]:
     table1 = TABLE1.get(cfg.env, {})
     for method in cfg.methods:
         policy_type, args = METHODS[method]
-        args = [*table1.get(policy_type, []), *args]
+        args = [*table1.get(policy_type, []), *args, *cfg.policy_args]
         runs += [Run(method, policy_type, seed, args, dataset) for seed in cfg.seeds]
     for fraction in cfg.false_contact:
         name = f"plato_fc{round(fraction * 100)}"
@@ -231,11 +233,12 @@ def plan_runs(cfg: BenchmarkConfig, dataset: Path) -> list[Run]:
         if not (root / "meta" / "info.json").exists():
             shutil.rmtree(root, ignore_errors=True)
             add_false_contacts(dataset, root, fraction, seed=0, repo_id=f"local/{name}")
-        runs.append(Run(name, "plato", cfg.seeds[0], table1.get("plato", []), root))
+        runs.append(Run(name, "plato", cfg.seeds[0], [*table1.get("plato", []), *cfg.policy_args], root))
     if cfg.object_noise > 0:
         noise = [f"--policy.object_state_noise_std={cfg.object_noise}"]
         for method in ("plato", "play_lmp"):
-            runs.append(Run(f"{method}_noise", method, cfg.seeds[0], [*table1.get(method, []), *noise], dataset))
+            args = [*table1.get(method, []), *cfg.policy_args, *noise]
+            runs.append(Run(f"{method}_noise", method, cfg.seeds[0], args, dataset))
     return runs
 
 
@@ -397,7 +400,8 @@ def write_report(cfg: BenchmarkConfig, dataset: Path, results: dict[str, list[di
         f"- dataset: {summary.episodes} episodes, {summary.frames} frames ({summary.hours:.1f} h at {summary.fps} fps), "
         f"{summary.interactions} interactions, contact fraction {summary.contact_fraction:.2f}",
         f"- training: fast trainer, {cfg.steps} steps x batch {cfg.batch_size} per run "
-        f"({cfg.steps * cfg.batch_size / 1e6:.2f} M samples), Adam lr 4e-4, Table 1 hyperparameters",
+        f"({cfg.steps * cfg.batch_size / 1e6:.2f} M samples), Adam, the paper's Table 1 hyperparameters"
+        + (f"; extra policy arguments: `{' '.join(cfg.policy_args)}`" if cfg.policy_args else ""),
         f"- wall time per training run: " + ", ".join(f"{LABELS.get(k, k)} {v}" for k, v in wall.items()),
         f"- total benchmark wall time: {total_seconds / 3600:.2f} h",
         f"- machine: {machine_description()}",

@@ -116,7 +116,11 @@ def _floats(text: str) -> list[float]:
     return [float(v) for v in text.split(",") if v]
 
 
-@command("benchmark", "reproduce the paper's results table: play data, 3 methods x seeds, lerobot-eval, report")
+@command(
+    "benchmark",
+    "reproduce the paper's results table: play data, 3 methods x seeds, lerobot-eval, report",
+    accepts_policy_args=True,
+)
 class Benchmark:
     @staticmethod
     def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -158,6 +162,7 @@ class Benchmark:
             steps=args.steps, batch_size=args.batch_size, eval_episodes=args.eval_episodes,
             eval_batch_size=args.eval_batch_size, false_contact=_floats(args.false_contact),
             object_noise=args.object_noise, workers=args.workers, jobs=args.jobs, device=args.device,
+            policy_args=policy_args,
         )
         print(f"report: {run_benchmark(cfg)}")
         return 0
