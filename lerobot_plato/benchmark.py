@@ -291,7 +291,8 @@ def evaluate(checkpoint: Path, env: str, n_episodes: int, batch_size: int, outpu
         cmd = [
             _python_bin("lerobot-eval"), f"--policy.path={checkpoint}", "--policy.device=cpu",
             f"--env.type=plato_{env}", "--env.task=all", f"--eval.n_episodes={n_episodes}",
-            f"--eval.batch_size={min(batch_size, n_episodes)}", f"--seed={seed}", f"--output_dir={output_dir}",
+            f"--eval.batch_size={min(batch_size, n_episodes)}", "--eval.use_async_envs=false", f"--seed={seed}",
+            f"--output_dir={output_dir}",
             *extra_args,
         ]
         env_vars = {**os.environ, "HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1"}
