@@ -10,14 +10,14 @@ import pytest
 
 from eval_envs.base import SuccessCriterion
 from eval_envs.block2d import primitives as prims
-from eval_envs.block2d.env import KP, Block2DEnv
+from eval_envs.block2d.env import Block2DEnv
 from eval_envs.block2d.success import SUCCESS_CRITERIA, circular_difference, success_score
 
 #: Tries per primitive in the effect-rate test (seeds 1, 2, ... where the primitive is allowed: deterministic).
-#: Tip's true rate (~92 %) is the closest to the 90 % bar: 300 tries give it a standard error of ~1.6 %; the others
-#: (side-rotate ~97 %, pulls ~98-99 %, pushes and lift ~100 %) need fewer to stay clear of it.
-TRIES = {"tip": 300, "side_rotate": 150}
-DEFAULT_TRIES = 100
+#: Side-rotate's true rate (~96.5 %) is the closest to the 90 % bar: 300 tries give it a standard error of ~1.1 %;
+#: the others (pulls ~99 %, pushes, lift and tip ~100 %) need fewer to stay clear of it.
+TRIES = {"side_rotate": 300}
+DEFAULT_TRIES = 150
 
 
 @dataclass
@@ -65,8 +65,9 @@ def _did_what_its_name_says(name: str, rollout: Rollout) -> bool:
 
 
 #: The project's requirement: every primitive has its named effect in >= 90 % of the tries. Measured on these
-#: seeds: pushes and lift 100/100, pulls 97/100 each, tip 274/300, side_rotate 145/150 (with the primitives module's
-#: two deviations; the reference's tip and side-rotate mechanics give 229/300 and 133/150 here, and fail this test).
+#: seeds (setpoint actions): pushes, lift 150/150, pull_left 147/150, pull_right 149/150, tip 149/150, side_rotate
+#: 286/300 (with the primitives module's deviations; with the reference's side-rotate offset range, 255/300 here,
+#: which fails this test).
 MIN_EFFECT_RATE = 0.9
 
 
@@ -237,21 +238,90 @@ def test_push_without_retreat_keeps_its_wait() -> None:
     assert "retreat" not in stages
 
 
-def test_target_actions_reproduce_the_reference_velocity() -> None:
-    """The design decision: target = ego + v / Kp, so the env's P-law gives back the primitive's velocity."""
+def test_motion_setpoint_covers_the_reference_displacement_in_n_steps() -> None:
+    """The design decision: a motion's fixed setpoint start + D / (1 - (1 - Kp dt)^N) makes the env's P-law cover
+    the reference's displacement D = v dt N in exactly N steps (in free space, below the speed clip)."""
     env = Block2DEnv()
-    primitive = _reset_allowing(env, "push_right", retreat=False)
-    assert isinstance(primitive, prims.PushPrimitive)
-    while primitive.stage == "reach":
-        env.step(primitive.act(env))
-    expected_v = (-primitive.speed_scale * primitive.push_direction[0], 0.0)
-    action = primitive.act(env)
-    assert action.dtype == np.float32 and action.shape == (3,)
-    ex, ey = env.ego_position
-    commanded = (KP[0] * (float(action[0]) - ex), KP[1] * (float(action[1]) - ey))
-    np.testing.assert_allclose(commanded, expected_v, atol=1e-3)
-    obs, *_ = env.step(action)
-    np.testing.assert_allclose(obs["agent_pos"][2:4], expected_v, atol=1e-3)
+    env.reset(seed=0)
+    for _ in range(30):  # into free space, above the floor blocks and below the ledges
+        env.step(np.float32([150, 200, 0]))
+    for velocity, steps in (((20.0, 10.0), 8), ((-30.0, -5.0), 12), ((15.0, 0.0), 6)):
+        start = env.ego_position
+        setpoint = prims.motion_setpoint(start, velocity, steps)
+        action = prims.setpoint_action(*setpoint, False)
+        for _ in range(steps):
+            env.step(action)
+        moved = np.subtract(env.ego_position, start)
+        np.testing.assert_allclose(moved, np.multiply(velocity, 0.1 * steps), atol=1e-3)
+    assert prims.motion_setpoint((100.0, 100.0), (20.0, 10.0), 0) == (100.0, 100.0)
+
+
+def _stage_velocity(primitive: prims.Block2DPrimitive, stage: str) -> tuple[float, float]:
+    """The reference's raw velocity of a motion stage (the one its fixed setpoint stands for)."""
+    if stage == "retreat":
+        return (primitive.speed_scale * primitive.retreat_direction[0],
+                primitive.speed_scale * primitive.retreat_direction[1])
+    if isinstance(primitive, prims.PushPrimitive):
+        return primitive.push_velocity
+    if isinstance(primitive, prims.PullPrimitive):
+        return primitive.pull_velocity
+    assert isinstance(primitive, prims.SideRotatePrimitive)
+    return primitive.up_velocity if stage == "motion" else (0.0, -prims.SIDE_ROTATE_DOWN_SPEED)
+
+
+@pytest.mark.parametrize("name", Block2DEnv.primitive_names)
+def test_actions_are_setpoints(name: str) -> None:
+    """reach: block + offset (current block); motion, down, retreat: one fixed setpoint start + D_eff from the
+    stage's start, for its N steps; wait: the ego's current position. Grab as the stage says."""
+    env = Block2DEnv()
+    primitive = _reset_allowing(env, name, retreat=True)
+    pulls = isinstance(primitive, (prims.PullPrimitive, prims.SideRotatePrimitive))
+    steps: list[tuple[str, np.ndarray, tuple[float, float]]] = []
+    while not primitive.done:
+        stage, ego, block = primitive.stage, env.ego_position, env.block_position
+        action = primitive.act(env)
+        assert action.dtype == np.float32 and action.shape == (3,)
+        assert 0 <= action[0] <= 400 and 0 <= action[1] <= 400
+        if stage == "reach":
+            expected = np.clip([block[0] + primitive.offset[0], block[1] + primitive.offset[1]], 0, 400)
+            np.testing.assert_array_equal(action[:2], np.float32(expected))
+            assert action[2] == 0
+        elif stage == "wait":
+            np.testing.assert_array_equal(action[:2], np.float32(ego))
+            assert action[2] == (1 if isinstance(primitive, prims.PullPrimitive) else 0)
+        else:
+            assert action[2] == (1 if pulls and stage == "motion" else 0)
+        steps.append((stage, action, ego))
+        env.step(action)
+    assert steps[-1][0] == "retreat"  # ran to its end, not to the timeout
+    lengths = {"retreat": primitive.retreat_steps + 1}
+    if isinstance(primitive, prims.PushPrimitive):
+        lengths["motion"] = primitive.push_steps + 1
+    else:
+        lengths["motion"] = primitive.pull_steps + 1
+    if isinstance(primitive, prims.SideRotatePrimitive):
+        lengths["down"] = primitive.down_steps
+    for stage, length in lengths.items():
+        run = [(action, ego) for s, action, ego in steps if s == stage]
+        assert len(run) == length, stage
+        velocity = prims._zero_small(*_stage_velocity(primitive, stage))
+        expected = np.clip(prims.motion_setpoint(run[0][1], velocity, length), 0, 400)
+        for action, _ in run:
+            np.testing.assert_array_equal(action[:2], np.float32(expected), err_msg=stage)
+
+
+def test_side_rotate_stages() -> None:
+    env = Block2DEnv()
+    for retreat in (True, False):
+        primitive = _reset_allowing(env, "side_rotate", retreat=retreat)
+        stages = []
+        while not primitive.done:
+            stages.append(primitive.stage)
+            env.step(primitive.act(env))
+        reached = [s for i, s in enumerate(stages) if i == 0 or s != stages[i - 1]]
+        assert reached == ["reach", "motion", "down", "wait"] + (["retreat"] if retreat else [])
+        assert stages.count("down") == primitive.down_steps > 0
+        assert stages.count("wait") == prims.SIDE_ROTATE_SETTLE_STEPS + 1
 
 
 def test_primitive_times_out() -> None:

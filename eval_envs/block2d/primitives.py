@@ -2,32 +2,57 @@
 
 The set is the reference's push / pull (incl. lift) / tip / side-rotate set
 (`get_push_pull_lift_tip_srot_rot_memory_meta_policy_params_fn` with `--use_rotate --no_lift_rot`, random side,
-randomised offsets, no over- or under-sampling, `vel_noise = 0`). Every primitive is a small state machine:
+randomised offsets, no over- or under-sampling, `vel_noise = 0`). Every primitive is a small state machine whose
+every step emits a setpoint `[target_x, target_y, grab]` (see the design decision below):
 
     reach -> motion -> wait -> retreat
 
-* **reach**: servo to `block + offset` with v = clip(Kp (block + offset - ego), +-60), smoothed as
-  0.8 v + 0.2 (ego velocity); ends (after emitting that step's action) once within 40 * tolerance.
-* **motion**: the primitive's own move (push, pull, tip, side-rotate), for a randomised number of steps.
-* **wait**: a few steps of zero velocity.
-* **retreat**: move away (along `retreat_direction`) with the grab released.
+* **reach**: setpoint `block + offset` (the current block position, every step: the reference's reach label);
+  ends (after emitting that step's action) once the ego is within 40 * tolerance of it.
+* **motion**: the primitive's own move (push, pull, tip, side-rotate up and down), for a randomised number of
+  steps N: one FIXED setpoint, computed on the stage's first step (`motion_setpoint`).
+* **wait**: a few steps with the setpoint at the ego's current position (velocity 0).
+* **retreat**: a fixed setpoint away from the block (along `retreat_direction`), with the grab released.
 
 Each primitive also stops at its timeout (80 steps in all). The primitive names are the env's
 `primitive_names`: push_left / push_right, pull_left / pull_right, lift (the reference's pull_back_move_up: grab
 from the top and pull up), tip and side_rotate (either direction).
 
-DELIBERATE DESIGN DECISION (velocity -> target). The env consumes target positions (the learned policies'
-action space), while the reference primitives compute a raw ego velocity. A primitive that wants the ego
-velocity v (computed exactly as the reference computes its raw velocity) therefore emits the target
-`ego_pos + v / Kp` per axis (Kp = (1.5, 5.0)); the env's P-law clip(Kp (target - ego), +-150) then reproduces
-v (up to the float32 rounding of the stored action, ~1e-4 units/s) unless it is clipped at +-150 or the target
-is clipped to the [0, 400] action range near the walls. Thus the dataset's `action` column is exactly what the
-env consumed. For pulls, the wait stage KEEPS the grab on (velocity 0, grab 1): the reference's label says
-grab = 1 there while its executed raw action released (surprise S3); we make label and execution agree by holding.
-The retreat releases.
+DELIBERATE DESIGN DECISION (actions are setpoints). The env consumes `[target_x, target_y, grab]` and turns it
+into the ego velocity with the learned policies' online P-law v = clip(Kp (target - ego), +-150), Kp = (1.5, 5.0).
+The primitives emit setpoints, the reference's own `target/position` labels ("where to go", plato_reference.md
+§1.4 and §2.2), and let that P-law do the motion: the reference's 3D "uniform velocity" scheme (§3.3), which turns
+each motion into a single setpoint and servos to it with the online P-law, applied to 2D. Thus the dataset's
+`action` column is exactly what the env consumed AND what a learned policy's output does online. The reference's
+raw velocity v_ref of each motion (with its randomised speed and its number of steps N, drawn exactly as
+before) only fixes WHERE the setpoint is: the reference moves D = v_ref dt N, and under the P-law the distance to
+a fixed setpoint shrinks by (1 - Kp dt) per step, so the setpoint is start + D_eff with
+D_eff = D / (1 - (1 - Kp dt)^N) per axis, which the ego covers D of in the stage's N steps (less where the +-150
+clip or the [0, 400] action range bites; the velocity profile is the P-law's geometric decay, fast first, instead
+of the reference's constant v_ref). Why not emit the reference's velocity as a rate target (ego + v_ref / Kp, what
+this module did before): such labels say "move this far from where you are", and which rate applies (reach,
+wait, retreat) cannot be told from the state, so a learned policy predicts the median rate and crawls or freezes
+in closed loop (measured: PLATO pushes 3-83 % and pulls ~3 % successful). Setpoint labels are a function of the
+state and the goal.
+
+For pulls, the wait stage KEEPS the grab on (setpoint = ego, grab 1): the reference's label says grab = 1 there
+while its executed raw action released (surprise S3); we make label and execution agree by holding. The retreat
+releases.
 
 `retreat=False` (evaluation goals, the reference's `--single_policy`) drops the retreat stage and, for pulls,
 the wait stage; everything else is identical. The final state of such a run is the evaluation goal.
+
+Deviations from the reference's execution, forced by the setpoint actions:
+
+* the reach is the env's P-law towards block + offset, up to 150 units/s per axis, instead of the reference's
+  clip(Kp (block + offset - ego), +-60) smoothed as 0.8 v + 0.2 (ego velocity); the end rule (within
+  40 * tolerance, on the current state) and the timeout are the reference's;
+* a motion's (and the retreat's) setpoint is fixed at the stage start: start + D_eff. The reference labels a
+  push with pos + v dt (steps left), which is the fixed point start + D as long as its raw velocity v is executed
+  exactly; here the P-law executes the label, hence D_eff instead of D;
+* the retreat's "turn the velocity back once the ego leaves the grid" becomes its setpoint clipped into the grid
+  (the env's keep_in_bounds holds the ego centre within [1, 399], so the turn-back practically never fired);
+* side-rotate's final 5 + 1 zero-velocity steps after the down move are a wait stage (`stage == "wait"`).
 
 Deviations from the reference sampler, all forced by the primitive set being named by what the block does:
 
@@ -42,24 +67,32 @@ Deviations from the reference sampler, all forced by the primitive set being nam
 
 Deviations that make tip and side-rotate do what their names say (the project requires each primitive to have its
 named effect in >= 90 % of the tries from random starts where it is allowed; effect = |delta angle| > 45 degrees,
-retreat=False, fresh resets; the reference's mechanics reach only tip ~76 %, side-rotate ~90 %):
+retreat=False, fresh resets). They were introduced with the former rate actions, under which the reference's
+mechanics reach only tip ~76 %, side-rotate ~90 %; with setpoint actions, the reference's mechanics give tip
+93.7 % and side-rotate 85.8 % (2000 tries from seed 300001 each), so side-rotate still needs its deviation:
 
 * tip is allowed only where the free floor ahead of the block, in the push direction (where it falls) up to the
   wall's surface, is at least the block's bbox height (`TIP_MIN_ROOM_HEIGHTS`): a block tipped towards a nearer
   wall leans on it and cannot complete the fall. Together with the next item;
 * the tip offset scale (which sets the contact height (bbox height / 2) x scale above the centre, and the x
   offset) is U(1.2, 1.3) instead of U(1.05, 1.3): with the floor friction of 0.2 x 0.4 = 0.08, pushes lower on the
-  side slide the block instead of tipping it. Both tip changes: 78.7 % -> 92.7 % (150 resets, previous
-  measurement); 76.2 % -> 92.2 % (1000 tries from seed 500001); 92.6 % over 6000 tries from other seeds. The
-  remaining failures are mostly blocks barely taller than the 1.3 aspect limit, which slide rather than fall;
+  side slide the block instead of tipping it. Both tip changes, with rate actions: 76.2 % -> 92.2 % (1000 tries
+  from seed 500001); 92.6 % over 6000 tries from other seeds. With setpoint actions (the faster start of the
+  P-law's push tips more blocks): 93.7 % -> 99.9 % (2000 tries from seed 300001);
 * side-rotate draws |x offset| from the lower half [x_min, (x_min + x_max) / 2] of the reference's range
   (`SIDE_ROTATE_OFFSET_FRACTION`), still re-clipped to [x_min, x_max] at reach time: a wide block grabbed from the
-  far end of the range is dragged along instead of pivoting on its bottom corner. 88 % -> 94.7 % (150 resets,
-  previous measurement); 91.2 % -> 97.9 % (1000 tries from seed 500001).
+  far end of the range is dragged along instead of pivoting on its bottom corner. With rate actions:
+  91.2 % -> 97.9 % (1000 tries from seed 500001); with setpoint actions: 85.8 % -> 96.5 % (2000 tries from seed
+  300001). The remaining failures are mostly wide, low blocks (about w > 45, h < 35) that the up move lifts and
+  swings instead of pivoting.
+
+Measured with setpoint actions (retreat=False, 2000 tries from fresh resets from seed 300001 per primitive; the
+former rate actions in brackets): push_left 99.95 % (99.95), push_right 99.85 % (100), pull_left 99.1 % (98.45),
+pull_right 99.65 % (98.9), lift 100 % (100), tip 99.9 % (93.45), side_rotate 96.5 % (98.05).
 
 Known behaviour of the reference mechanics (kept): a reach can bump the block on its way (the approach ray is
-checked for the ego centre only), which makes 1-2 % of pull_left / pull_right tries fail (pulls ~98-99 %, pushes
-and lift ~100 % effective from fresh resets).
+checked for the ego centre only), which makes ~1 % of pull_left / pull_right tries fail; a pull whose ego is
+already at the wall cannot move the block far enough (rare).
 """
 
 from __future__ import annotations
@@ -80,9 +113,6 @@ if TYPE_CHECKING:
 # ------------------------------------------------------------------------------------------------------------------
 # Meta-parameters (plato_reference.md §2.1-2.2)
 # ------------------------------------------------------------------------------------------------------------------
-REACH_GAIN = (1.5, 5.0)  # kp_vel
-REACH_MAX_SPEED = 60.0
-REACH_SMOOTHING = 0.8  # v = 0.8 v + 0.2 (ego velocity)
 #: The reach tolerance is this length (min of the nominal block size) times the primitive's tolerance.
 REACH_TOLERANCE_UNIT = min(NOMINAL_BLOCK_SIZE)
 DEFAULT_TOLERANCE = 0.1
@@ -121,12 +151,30 @@ TIP_MIN_ROOM_HEIGHTS = 1.0
 REACH, MOTION, WAIT, DOWN, RETREAT, DONE = "reach", "motion", "wait", "down", "retreat", "done"
 
 
-def velocity_to_action(env: Block2DEnv, vx: float, vy: float, grab: bool) -> np.ndarray:
-    """The target action whose P-law gives ego velocity (vx, vy): target = ego + v / Kp, clipped to the grid."""
-    ex, ey = env.ego_position
-    target_x = min(max(ex + vx / KP[0], 0.0), GRID_SIZE)
-    target_y = min(max(ey + vy / KP[1], 0.0), GRID_SIZE)
+def setpoint_action(target_x: float, target_y: float, grab: bool) -> np.ndarray:
+    """The env action of a setpoint: the target clipped to the grid (the action range [0, 400]), grab 0 / 1."""
+    target_x = min(max(target_x, 0.0), GRID_SIZE)
+    target_y = min(max(target_y, 0.0), GRID_SIZE)
     return np.array([target_x, target_y, 1.0 if grab else 0.0], dtype=np.float32)
+
+
+def motion_setpoint(start: tuple[float, float], velocity: tuple[float, float], steps: int) -> tuple[float, float]:
+    """The fixed setpoint of a motion of `steps` control steps at the reference's raw velocity, from `start`.
+
+    The reference moves D = v dt N in N steps. Under the env's P-law (v = Kp (target - ego), no clip) the distance
+    to a fixed setpoint shrinks by the factor (1 - Kp dt) every step, so after N steps the ego has covered the
+    fraction 1 - (1 - Kp dt)^N of it: the setpoint is start + D_eff with D_eff = D / (1 - (1 - Kp dt)^N) per axis
+    (x: Kp dt = 0.15, D_eff = 1.08-1.6 D for N = 6-16; y: Kp dt = 0.5, D_eff ~ D). Where the +-150 speed clip or
+    the [0, 400] action range bites, the ego covers less than D.
+    """
+    if steps <= 0:
+        return float(start[0]), float(start[1])
+    setpoint = []
+    for axis in range(2):
+        displacement = velocity[axis] * CONTROL_DT * steps
+        covered = 1.0 - (1.0 - KP[axis] * CONTROL_DT) ** steps
+        setpoint.append(float(start[axis]) + displacement / covered)
+    return setpoint[0], setpoint[1]
 
 
 def _zero_small(vx: float, vy: float) -> tuple[float, float]:
@@ -149,7 +197,7 @@ def quantised_direction(dx: float, dy: float) -> str:
 # Primitives
 # ------------------------------------------------------------------------------------------------------------------
 class Block2DPrimitive(Primitive):
-    """Common machinery: step/timeout bookkeeping, the reach stage, the retreat velocity, stage counting."""
+    """Common machinery: step/timeout bookkeeping and the stages' setpoints (reach, motion, wait, retreat)."""
 
     def __init__(
         self,
@@ -171,6 +219,8 @@ class Block2DPrimitive(Primitive):
         self.stage = REACH
         self.num_steps = 0
         self._stage_step = 0
+        #: the fixed setpoint of the current motion / retreat stage (set on the stage's first step)
+        self.setpoint: tuple[float, float] | None = None
 
     @property
     def done(self) -> bool:
@@ -181,40 +231,45 @@ class Block2DPrimitive(Primitive):
             raise RuntimeError(f"{self.name}: act() called on a finished primitive")
         env = env.unwrapped  # the privileged accessors live on the Block2DEnv itself
         self.num_steps += 1
-        vx, vy, grab = self._command(env)
-        return velocity_to_action(env, vx, vy, grab)
+        target_x, target_y, grab = self._command(env)
+        return setpoint_action(target_x, target_y, grab)
 
     def _command(self, env: Block2DEnv) -> tuple[float, float, bool]:
-        """(vx, vy, grab) for the current stage; advances the stage machine."""
+        """(target_x, target_y, grab) for the current stage; advances the stage machine."""
         raise NotImplementedError
 
     def _reach(self, env: Block2DEnv) -> tuple[float, float]:
-        """Reach velocity towards block + offset; moves on to MOTION once within tolerance (checked on this state)."""
+        """The reach setpoint block + offset (current block); moves on to MOTION once within tolerance (checked on
+        this state, after this step's setpoint)."""
         ex, ey = env.ego_position
-        evx, evy = env.ego_velocity
         bx, by = env.block_position
-        dx, dy = bx + self.offset[0] - ex, by + self.offset[1] - ey
-        vx = min(max(REACH_GAIN[0] * dx, -REACH_MAX_SPEED), REACH_MAX_SPEED)
-        vy = min(max(REACH_GAIN[1] * dy, -REACH_MAX_SPEED), REACH_MAX_SPEED)
-        vx = REACH_SMOOTHING * vx + (1 - REACH_SMOOTHING) * evx
-        vy = REACH_SMOOTHING * vy + (1 - REACH_SMOOTHING) * evy
-        if math.hypot(dx, dy) < REACH_TOLERANCE_UNIT * self.tolerance:
+        target_x, target_y = bx + self.offset[0], by + self.offset[1]
+        if math.hypot(target_x - ex, target_y - ey) < REACH_TOLERANCE_UNIT * self.tolerance:
             self._enter(MOTION)
-        return vx, vy
+        return target_x, target_y
 
-    def _retreat_velocity(self, env: Block2DEnv, flip_each_axis: bool) -> tuple[float, float]:
-        """speed_scale * retreat_direction, turned back where the ego has left the grid.
+    def _motion(
+        self, env: Block2DEnv, velocity: tuple[float, float], steps: int, next_stage: str
+    ) -> tuple[float, float]:
+        """One step of a `steps`-step motion at the reference's raw `velocity`: the fixed setpoint start + D_eff
+        (`motion_setpoint`, from the ego position on the stage's first step)."""
+        if self._stage_step == 0:
+            self.setpoint = motion_setpoint(env.ego_position, _zero_small(*velocity), steps)
+        setpoint = self.setpoint
+        self._count_step(steps, next_stage)
+        return setpoint
 
-        Pushes turn back both axes, pulls only the axes that left (as in the reference)."""
-        vx, vy = self.speed_scale * self.retreat_direction[0], self.speed_scale * self.retreat_direction[1]
-        if not env.ego_in_grid:
-            if flip_each_axis:
-                ex, ey = env.ego_position
-                vx = -vx if not 0.0 <= ex <= GRID_SIZE else vx
-                vy = -vy if not 0.0 <= ey <= GRID_SIZE else vy
-            else:
-                vx, vy = -vx, -vy
-        return _zero_small(vx, vy)
+    def _hold(self, env: Block2DEnv, steps: int, next_stage: str) -> tuple[float, float]:
+        """One step of a `steps`-step wait: the setpoint is the ego's current position (velocity 0)."""
+        self._count_step(steps, next_stage)
+        return env.ego_position
+
+    def _retreat(self, env: Block2DEnv) -> tuple[float, float]:
+        """One retreat step: a motion at speed_scale * retreat_direction for retreat_steps + 1 steps, its setpoint
+        clipped into the grid (the reference turns the velocity back once the ego has left the grid)."""
+        velocity = (self.speed_scale * self.retreat_direction[0], self.speed_scale * self.retreat_direction[1])
+        target_x, target_y = self._motion(env, velocity, self.retreat_steps + 1, DONE)
+        return min(max(target_x, 0.0), GRID_SIZE), min(max(target_y, 0.0), GRID_SIZE)
 
     def _enter(self, stage: str) -> None:
         self.stage = stage
@@ -233,10 +288,11 @@ class Block2DPrimitive(Primitive):
 class PushPrimitive(Block2DPrimitive):
     """push_left / push_right: reach the side of the block, push through it, wait, retreat.
 
-    reach   -> to block + offset (offset = 1.2-1.3 x (approach point - block)), no grab;
-    motion  -> v = -speed_scale * offset for push_steps + 1 steps, no grab;
-    wait    -> v = 0 for WAIT_STEPS + 1 steps (kept with retreat=False);
-    retreat -> v = speed_scale * retreat_direction for retreat_steps + 1 steps (only if retreat_steps > 0).
+    reach   -> setpoint block + offset (offset = 1.2-1.3 x (approach point - block)), no grab;
+    motion  -> the fixed setpoint of a push at v = -speed_scale * offset for push_steps + 1 steps, no grab;
+    wait    -> setpoint = ego position (velocity 0) for WAIT_STEPS + 1 steps (kept with retreat=False);
+    retreat -> the fixed setpoint of a move at v = speed_scale * retreat_direction for retreat_steps + 1 steps
+               (only if retreat_steps > 0).
     """
 
     def __init__(self, *, push_steps: int, **kwargs) -> None:
@@ -244,21 +300,19 @@ class PushPrimitive(Block2DPrimitive):
         self.push_steps = int(push_steps)
         self.push_direction = (self.offset[0], self.offset[1])
 
+    @property
+    def push_velocity(self) -> tuple[float, float]:
+        """The reference's raw push velocity."""
+        return -self.speed_scale * self.push_direction[0], -self.speed_scale * self.push_direction[1]
+
     def _command(self, env: Block2DEnv) -> tuple[float, float, bool]:
         if self.stage == REACH:
-            vx, vy = self._reach(env)
-            return vx, vy, False
+            return (*self._reach(env), False)
         if self.stage == MOTION:
-            vx, vy = _zero_small(-self.speed_scale * self.push_direction[0], -self.speed_scale * self.push_direction[1])
-            self._count_step(self.push_steps + 1, WAIT)
-            return vx, vy, False
+            return (*self._motion(env, self.push_velocity, self.push_steps + 1, WAIT), False)
         if self.stage == WAIT:
-            self._count_step(WAIT_STEPS + 1, self._after_wait())
-            return 0.0, 0.0, False
-        # RETREAT
-        vx, vy = self._retreat_velocity(env, flip_each_axis=False)
-        self._count_step(self.retreat_steps + 1, DONE)
-        return vx, vy, False
+            return (*self._hold(env, WAIT_STEPS + 1, self._after_wait()), False)
+        return (*self._retreat(env), False)
 
 
 class TipPrimitive(PushPrimitive):
@@ -276,32 +330,33 @@ class TipPrimitive(PushPrimitive):
 class PullPrimitive(Block2DPrimitive):
     """pull_left / pull_right / lift: reach, grab, move away from the block along the approach ray, retreat.
 
-    reach   -> to block + offset, no grab (tolerance U(0.03, 0.1));
-    motion  -> v = speed_scale * offset with the grab on, for pull_steps + 1 steps (from the top: lift);
-    wait    -> v = 0 with the grab still on, WAIT_STEPS + 1 steps (only with a retreat; see the module docstring);
-    retreat -> grab off, v = speed_scale * retreat_direction for retreat_steps + 1 steps (axes that left the grid
-               are turned back).
+    reach   -> setpoint block + offset, no grab (tolerance U(0.03, 0.1));
+    motion  -> grab on, the fixed setpoint of a pull at v = speed_scale * offset for pull_steps + 1 steps (from the
+               top: lift);
+    wait    -> setpoint = ego position with the grab still on, WAIT_STEPS + 1 steps (only with a retreat; see the
+               module docstring);
+    retreat -> grab off, the fixed setpoint of a move at v = speed_scale * retreat_direction for retreat_steps + 1
+               steps, clipped into the grid.
     """
 
     def __init__(self, *, pull_steps: int, **kwargs) -> None:
         super().__init__(**kwargs)
         self.pull_steps = int(pull_steps)
 
+    @property
+    def pull_velocity(self) -> tuple[float, float]:
+        """The reference's raw pull velocity."""
+        return self.speed_scale * self.offset[0], self.speed_scale * self.offset[1]
+
     def _command(self, env: Block2DEnv) -> tuple[float, float, bool]:
         if self.stage == REACH:
-            vx, vy = self._reach(env)
-            return vx, vy, False
+            return (*self._reach(env), False)
         if self.stage == MOTION:
-            vx, vy = _zero_small(self.speed_scale * self.offset[0], self.speed_scale * self.offset[1])
-            self._count_step(self.pull_steps + 1, WAIT if self.retreat_steps > 0 else DONE)
-            return vx, vy, True
+            next_stage = WAIT if self.retreat_steps > 0 else DONE
+            return (*self._motion(env, self.pull_velocity, self.pull_steps + 1, next_stage), True)
         if self.stage == WAIT:
-            self._count_step(WAIT_STEPS + 1, RETREAT)
-            return 0.0, 0.0, True
-        # RETREAT
-        vx, vy = self._retreat_velocity(env, flip_each_axis=True)
-        self._count_step(self.retreat_steps + 1, DONE)
-        return vx, vy, False
+            return (*self._hold(env, WAIT_STEPS + 1, RETREAT), True)
+        return (*self._retreat(env), False)
 
 
 def side_rotate_offset_bounds(width: float, height: float) -> tuple[float, float]:
@@ -317,12 +372,12 @@ def side_rotate_offset_bounds(width: float, height: float) -> tuple[float, float
 class SideRotatePrimitive(Block2DPrimitive):
     """side_rotate: grab a grounded block from the side and move straight up, so it pivots on its bottom corner.
 
-    reach   -> to block + (+-|x offset|, 0) (tolerance 0.04), |x offset| ~ U(x_min, (x_min + x_max) / 2) (the
+    reach   -> setpoint block + (+-|x offset|, 0) (tolerance 0.04), |x offset| ~ U(x_min, (x_min + x_max) / 2) (the
                reference: U(x_min, x_max); see the module docstring), re-clipped each step to the live bbox's range;
-    motion  -> grab on, v = (0, speed_scale * |x offset|) for pull_steps + 1 steps, where
-               pull_steps = int(up_distance / (speed_scale * 75) / dt), up_distance = max(w, h) + U(40, 60);
-    down    -> grab off, v = (0, -80) for int(0.5 * up_distance / 80 / dt) steps, then SIDE_ROTATE_SETTLE_STEPS + 1
-               idle steps (kept with retreat=False);
+    motion  -> grab on, the fixed setpoint of a move at v = (0, speed_scale * |x offset|) for pull_steps + 1 steps,
+               where pull_steps = int(up_distance / (speed_scale * 75) / dt), up_distance = max(w, h) + U(40, 60);
+    down    -> grab off, the fixed setpoint of a move at v = (0, -80) for int(0.5 * up_distance / 80 / dt) steps;
+    wait    -> setpoint = ego position, SIDE_ROTATE_SETTLE_STEPS + 1 steps (down and wait kept with retreat=False);
     retreat -> as PullPrimitive (only if retreat_steps > 0).
     """
 
@@ -331,26 +386,25 @@ class SideRotatePrimitive(Block2DPrimitive):
         self.pull_steps = int(pull_steps)
         self.down_steps = int(down_steps)
 
+    @property
+    def up_velocity(self) -> tuple[float, float]:
+        """The reference's tangent pull: sign(offset_x) * flip(offset) = (0, |offset_x|), times speed_scale."""
+        return 0.0, self.speed_scale * abs(self.offset[0])
+
     def _command(self, env: Block2DEnv) -> tuple[float, float, bool]:
         if self.stage == REACH:
             left, right, top, bottom = env.block_bbox
             x_min, x_max = side_rotate_offset_bounds(right - left, top - bottom)
             self.offset[0] = math.copysign(min(max(abs(self.offset[0]), x_min), x_max), self.offset[0])
-            vx, vy = self._reach(env)
-            return vx, vy, False
+            return (*self._reach(env), False)
         if self.stage == MOTION:
-            # The reference's tangent pull: sign(offset_x) * flip(offset) = (0, |offset_x|).
-            vx, vy = _zero_small(0.0, self.speed_scale * abs(self.offset[0]))
-            self._count_step(self.pull_steps + 1, DOWN)
-            return vx, vy, True
+            next_stage = DOWN if self.down_steps > 0 else WAIT
+            return (*self._motion(env, self.up_velocity, self.pull_steps + 1, next_stage), True)
         if self.stage == DOWN:
-            vy = -SIDE_ROTATE_DOWN_SPEED if self._stage_step < self.down_steps else 0.0
-            self._count_step(self.down_steps + SIDE_ROTATE_SETTLE_STEPS + 1, self._after_wait())
-            return 0.0, vy, False
-        # RETREAT
-        vx, vy = self._retreat_velocity(env, flip_each_axis=True)
-        self._count_step(self.retreat_steps + 1, DONE)
-        return vx, vy, False
+            return (*self._motion(env, (0.0, -SIDE_ROTATE_DOWN_SPEED), self.down_steps, WAIT), False)
+        if self.stage == WAIT:
+            return (*self._hold(env, SIDE_ROTATE_SETTLE_STEPS + 1, self._after_wait()), False)
+        return (*self._retreat(env), False)
 
 
 # ------------------------------------------------------------------------------------------------------------------
