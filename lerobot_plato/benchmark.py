@@ -146,7 +146,7 @@ class BenchmarkConfig:
         report_dir: where the report (markdown + plots) is written (committed).
         checkpoints_dir: where the best checkpoint of each method is copied (None: not copied).
         dataset: an existing play dataset to reuse (otherwise one is recorded into run_dir).
-        episodes: play episodes to record (2350 ~ 15 h of Block2D play, the paper's amount).
+        episodes: play episodes to record (2650 ~ 15 h of Block2D play, the paper's amount).
         methods: methods to train (keys of METHODS).
         seeds: training seeds per method.
         steps, batch_size: fast-trainer budget per run.
@@ -167,7 +167,7 @@ class BenchmarkConfig:
     report_dir: Path = Path("bench/reports/block2d")
     checkpoints_dir: Path | None = Path("bench/checkpoints/block2d")
     dataset: Path | None = None
-    episodes: int = 2350
+    episodes: int = 2650
     methods: list[str] = field(default_factory=lambda: ["plato", "play_lmp", "play_gcbc"])
     seeds: list[int] = field(default_factory=lambda: [0, 1, 2])
     steps: int = 8000

@@ -129,7 +129,7 @@ class Benchmark:
         d = BenchmarkConfig()
         p.add_argument("--env", default=d.env, choices=_env_names())
         p.add_argument("--dataset", default=None, help="reuse this play dataset instead of recording one")
-        p.add_argument("--episodes", type=int, default=d.episodes, help="play episodes to record (2350 ~ 15 h)")
+        p.add_argument("--episodes", type=int, default=d.episodes, help="play episodes to record (2650 ~ 15 h)")
         p.add_argument("--methods", default=",".join(d.methods),
                        help="comma-separated: plato, play_lmp, play_gcbc, plato_pre, plato_r")
         p.add_argument("--seeds", default=",".join(map(str, d.seeds)))
