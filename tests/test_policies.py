@@ -33,8 +33,8 @@ def trained(synthetic_dataset, tmp_path_factory):
     runs = {}
     for policy_type in POLICIES:
         out = tmp_path_factory.mktemp(policy_type)
-        cfg = TrainConfig(policy=policy_type, dataset=synthetic_dataset, output_dir=out, steps=80, batch_size=32,
-                          log_freq=20, save_freq=80, seed=0, policy_args=["--policy.optimizer_lr=2e-3"])
+        cfg = TrainConfig(policy=policy_type, dataset=synthetic_dataset, output_dir=out, steps=160, batch_size=32,
+                          log_freq=20, save_freq=160, seed=0, policy_args=["--policy.optimizer_lr=2e-3"])
         runs[policy_type] = (train(cfg, show_progress=False), out)
     return runs
 
