@@ -21,7 +21,7 @@ def _pyplot():
 
 
 def plot_training_curves(runs: dict[str, Path], out: Path) -> Path:
-    """Action MAE (and KL where logged) against the step, one line per run."""
+    """Action loss (and KL where logged) against the step, one line per run."""
     plt = _pyplot()
     logs = {name: load_train_log(path) for name, path in runs.items()}
     has_kl = any("kl" in log for log in logs.values())
@@ -29,10 +29,10 @@ def plot_training_curves(runs: dict[str, Path], out: Path) -> Path:
     for name, log in logs.items():
         if not log:
             continue
-        axes[0, 0].plot(log["step"], log["action_mae"], label=name)
+        axes[0, 0].plot(log["step"], log["action_loss"], label=name)
         if has_kl and "kl" in log:
             axes[0, 1].plot(log["step"], log["kl"], label=name)
-    axes[0, 0].set(xlabel="step", ylabel="action MAE (normalised, interaction / window)", yscale="log")
+    axes[0, 0].set(xlabel="step", ylabel="action loss (normalised, interaction / window)", yscale="log")
     if has_kl:
         axes[0, 1].set(xlabel="step", ylabel="KL(posterior || prior)")
     axes[0, 0].legend(fontsize=7)

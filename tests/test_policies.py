@@ -42,7 +42,7 @@ def trained(synthetic_dataset, tmp_path_factory):
 @pytest.mark.parametrize("policy_type", POLICIES)
 def test_each_policy_fits_a_tiny_dataset(trained, policy_type):
     log = load_train_log(trained[policy_type][1])
-    assert log["action_mae"][-1] < 0.35 * log["action_mae"][0], log["action_mae"]
+    assert log["action_loss"][-1] < 0.35 * log["action_loss"][0], log["action_loss"]
     if policy_type != "play_gcbc":
         assert np.isfinite(log["kl"]).all() and (log["kl"] >= 0).all()
 
@@ -167,6 +167,8 @@ def test_bad_configs_fail_at_start_naming_the_field(synthetic_dataset, tmp_path)
         PlatoConfig(horizon=10, replan_horizon=20)
     with pytest.raises(ValueError, match="window_lookahead"):
         PlatoConfig(window_lookahead=5)
+    with pytest.raises(ValueError, match="action_loss must be 'mse' or 'mae'"):
+        PlayGcbcConfig(action_loss="huber")
     with pytest.raises(ValueError, match="posterior_readout"):
         PlayLmpConfig(posterior_readout="middle")
     cfg = PlayGcbcConfig()
@@ -240,3 +242,29 @@ def test_the_action_decoder_does_not_see_the_robot_velocity_by_default(synthetic
         assert torch.allclose(a, b)
     seeing, *_ = build(policy_type, synthetic_dataset, policy_sees_velocity="true")
     assert seeing.config.policy_proprio_indices == [0, 1, 2, 3, 4]
+
+
+def test_a_policy_without_memory_acts_on_the_current_step_only():
+    from lerobot_plato.policies.common.networks import RecurrentPolicy
+
+    torch.manual_seed(0)
+    inputs = torch.randn(3, 6, 4)
+    changed = inputs.clone()
+    changed[:, :5] += 1.0  # every step but the last
+    for memory in (True, False):
+        policy = RecurrentPolicy(4, 16, 2, head_hidden_layers=1, memory=memory)
+        a, hidden = policy(inputs)
+        b, _ = policy(changed)
+        assert torch.allclose(a[:, -1], b[:, -1]) == (not memory)
+        assert (hidden is None) == (not memory)
+        steps = torch.cat([policy(inputs[:, t:t + 1])[0] for t in range(6)], dim=1)  # one step at a time, no state
+        assert torch.allclose(steps, a, atol=1e-6) == (not memory)
+
+
+def test_the_action_loss_is_squared_or_absolute_error_over_valid_steps():
+    from lerobot_plato.policies.common.networks import masked_action_error
+
+    prediction, target = torch.zeros(1, 3, 2), torch.tensor([[[2.0, 2.0], [1.0, 1.0], [9.0, 9.0]]])
+    valid = torch.tensor([[True, True, False]])  # the padded last step is ignored
+    assert masked_action_error(prediction, target, valid).item() == pytest.approx(2.5)
+    assert masked_action_error(prediction, target, valid, squared=False).item() == pytest.approx(1.5)

@@ -43,8 +43,19 @@ class PlayPolicyConfig(PreTrainedConfig):
             command and a decoder that sees it learns to continue whatever it is doing ("copycat"), which freezes
             it at rest at test time (measured on Block2D: PLATO push 3% with it, 95% without). The posterior and
             the prior still see the full robot state.
+        policy_memory: whether the GRU policy carries its hidden state from step to step (within a window in
+            training, between replans at test time). Off by default: the env executes each target action with a
+            fixed P-law, so two consecutive robot positions reveal the previous command exactly, and a decoder with
+            memory learns to extrapolate its own past motion instead of reading the plan (measured on Block2D with
+            setpoint actions: PLATO 8% overall with memory; see docs/decisions.md). Without memory the policy acts
+            on the current state, goal and plan only.
         proprio_velocity_indices: which `observation.state` dimensions are velocities; None = found from the
             dataset's dimension names (names containing "velocity", or vx, vy, vz alone or after an underscore).
+        action_loss: "mse" (default) or "mae" (the paper's), on normalised actions. The absolute error's minimiser
+            is the conditional *median*: where play data holds many "stay near here" labels (the tail of every
+            setpoint approach) and few "go far" labels (the first step of each motion) in nearly the same state,
+            the median is "stay", and the learned policies crawl (Block2D, 1.5k steps: Play-GCBC 4% with MAE,
+            41% with MSE; see docs/decisions.md).
         optimizer_lr: Adam learning rate (the reference's 3.9e-7 per sample times batch 1024).
         optimizer_weight_decay: Adam L2 penalty (Adam's `weight_decay`, not AdamW's).
         optimizer_grad_clip_norm: gradient-norm clip used by `lerobot-train` and the fast trainer; the reference does
@@ -58,8 +69,10 @@ class PlayPolicyConfig(PreTrainedConfig):
     policy_hidden_size: int = 64
     object_state_noise_std: float = 0.0
     policy_sees_velocity: bool = False
+    policy_memory: bool = True
     proprio_velocity_indices: list[int] | None = None
 
+    action_loss: str = "mse"
     optimizer_lr: float = 4e-4
     optimizer_weight_decay: float = 5e-6
     optimizer_grad_clip_norm: float = 1e6
@@ -82,6 +95,8 @@ class PlayPolicyConfig(PreTrainedConfig):
                 f"(H={self.horizon}): the policy was trained on windows of H frames, so a plan can be held for at "
                 "most H steps"
             )
+        if self.action_loss not in ("mse", "mae"):
+            raise ValueError(f"--policy.action_loss must be 'mse' or 'mae', got {self.action_loss!r}")
         if self.object_state_noise_std < 0:
             raise ValueError(f"--policy.object_state_noise_std must be >= 0, got {self.object_state_noise_std}")
 

@@ -7,7 +7,7 @@ Architectures follow §5 of the reference description of the authors' code (`mod
 * `SequenceEncoder`: the posterior's 2-layer bidirectional GRU and its readout;
 * `RecurrentPolicy`: a 2-layer unidirectional GRU over per-step inputs followed by an MLP head, usable over a whole
   window (training) or one step at a time with a carried hidden state (`select_action`);
-* `masked_mae`: mean absolute error over the valid (non-padded) steps, per sample;
+* `masked_action_error`: the action loss (squared or absolute error) over the valid (non-padded) steps, per sample;
 * `kl_divergence`: KL(posterior || prior), summed over latent dimensions, per sample;
 * `weighted_mean`: the batch reduction with optional per-sample weights.
 """
@@ -66,15 +66,25 @@ class SequenceEncoder(nn.Module):
 
 
 class RecurrentPolicy(nn.Module):
-    """pi(a_t | inputs_t): 2-layer GRU over per-step inputs, then an MLP head to the action."""
+    """pi(a_t | inputs_t): 2-layer GRU over per-step inputs, then an MLP head to the action.
 
-    def __init__(self, in_dim: int, hidden: int, action_dim: int, head_hidden_layers: int, num_layers: int = 2):
+    With `memory=False` every step is its own length-1 sequence from a zero hidden state (the same GRU cells, no
+    state carried between steps), so the action depends on the current inputs only.
+    """
+
+    def __init__(self, in_dim: int, hidden: int, action_dim: int, head_hidden_layers: int, num_layers: int = 2,
+                 memory: bool = True):
         super().__init__()
+        self.memory = memory
         self.gru = nn.GRU(in_dim, hidden, num_layers=num_layers, batch_first=True)
         self.head = mlp(hidden, [hidden] * head_hidden_layers, action_dim)
 
-    def forward(self, inputs: Tensor, hidden: Tensor | None = None) -> tuple[Tensor, Tensor]:
-        """inputs (B, T, D) -> actions (B, T, A) and the final hidden state (num_layers, B, h)."""
+    def forward(self, inputs: Tensor, hidden: Tensor | None = None) -> tuple[Tensor, Tensor | None]:
+        """inputs (B, T, D) -> actions (B, T, A) and the final hidden state (num_layers, B, h), None without memory."""
+        if not self.memory:
+            batch, steps, dim = inputs.shape
+            out, _ = self.gru(inputs.reshape(batch * steps, 1, dim))
+            return self.head(out).reshape(batch, steps, -1), None
         out, hidden = self.gru(inputs, hidden)
         return self.head(out), hidden
 
@@ -96,9 +106,11 @@ class ProprioSelect(nn.Module):
         return proprio if self.all else proprio.index_select(-1, self.keep)
 
 
-def masked_mae(prediction: Tensor, target: Tensor, valid: Tensor | None = None) -> Tensor:
-    """Per-sample mean absolute error over valid steps: (B, T, A), (B, T, A), (B, T) bool -> (B,)."""
-    err = (prediction - target).abs().mean(dim=-1)  # (B, T)
+def masked_action_error(prediction: Tensor, target: Tensor, valid: Tensor | None = None,
+                        squared: bool = True) -> Tensor:
+    """Per-sample mean squared (or absolute) error over valid steps: (B, T, A), (B, T, A), (B, T) bool -> (B,)."""
+    diff = prediction - target
+    err = (diff.square() if squared else diff.abs()).mean(dim=-1)  # (B, T)
     if valid is None:
         return err.mean(dim=-1)
     valid = valid.to(err.dtype)

@@ -3,7 +3,7 @@
     posterior  q(z | [proprio, objects] over tau(i))            (PLATO-PRE: over tau(-) then tau(i))
     prior      p(z | objects at the start of tau(i), goal)      (PLATO-R: + proprio)
     policy     one network, run on tau(i) and on tau(-), both with z ~ q and the goal of tau(i)
-    loss       MAE(tau(i)) + beta * KL(q || p) + alpha * MAE(tau(-))
+    loss       E(tau(i)) + beta * KL(q || p) + alpha * E(tau(-)), E = `action_loss` (MSE by default, MAE in the paper)
 
 The networks are Play-LMP's (`LatentPlanModel`); only their inputs and the training windows differ. Windows come
 from `lerobot_plato.sampling`: uniformly over interactions in the fast trainer, and, under stock `lerobot-train`,
@@ -45,15 +45,15 @@ class PlatoModel(LatentPlanModel):
             interaction.state[:, 0], self.noisy_objects(interaction.environment_state[:, 0]), sample.goal
         )
         z = posterior.rsample()
-        mae_interaction, mae_pre = self.decode(
+        error_interaction, error_pre = self.decode(
             [interaction, pre], [sample.goal, sample.pre_interaction_goal], z
         )
         kl = kl_divergence(posterior, prior)
-        per_sample = mae_interaction + self.config.beta * kl + self.config.pre_interaction_weight * mae_pre
+        per_sample = error_interaction + self.config.beta * kl + self.config.pre_interaction_weight * error_pre
         loss = weighted_mean(per_sample, sample.weight)
         return loss, {
-            "action_mae": weighted_mean(mae_interaction, sample.weight).item(),
-            "pre_interaction_mae": weighted_mean(mae_pre, sample.weight).item(),
+            "action_loss": weighted_mean(error_interaction, sample.weight).item(),
+            "pre_interaction_loss": weighted_mean(error_pre, sample.weight).item(),
             "kl": weighted_mean(kl, sample.weight).item(),
             **sample.diagnostics,
         }

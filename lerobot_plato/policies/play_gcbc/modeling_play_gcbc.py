@@ -1,7 +1,7 @@
 """Play-GCBC: goal-conditioned behaviour cloning on windows of play.
 
     a_t = pi(proprio_t, objects_t, goal)            2-layer GRU + MLP(h -> h -> h -> A)
-    loss = MAE(a_{0:H-1}, normalised action targets)
+    loss = E(a_{0:H-1}, normalised action targets), E = `action_loss` (MSE by default, MAE in the paper)
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from lerobot_plato.policies.common.networks import (
     ProprioSelect,
     RecurrentPolicy,
     add_object_noise,
-    masked_mae,
+    masked_action_error,
     weighted_mean,
 )
 from lerobot_plato.policies.common.policy import PlayPolicy, WindowSample, window_sample_from_batch
@@ -26,7 +26,8 @@ class PlayGcbcModel(nn.Module):
         self.config = config
         self.policy_proprio = ProprioSelect(config.policy_proprio_indices, config.proprio_dim)
         in_dim = len(config.policy_proprio_indices) + 2 * config.object_dim
-        self.policy = RecurrentPolicy(in_dim, config.policy_hidden_size, config.action_dim, head_hidden_layers=2)
+        self.policy = RecurrentPolicy(in_dim, config.policy_hidden_size, config.action_dim, head_hidden_layers=2,
+                                      memory=config.policy_memory)
 
     def plan(self, proprio: Tensor, objects: Tensor, goal: Tensor) -> None:
         return None
@@ -41,8 +42,10 @@ class PlayGcbcModel(nn.Module):
         objects = add_object_noise(w.environment_state[:, :steps], self.config.object_state_noise_std, self.training)
         goal = sample.goal[:, None].expand(-1, steps, -1)
         predicted, _ = self.policy(torch.cat([self.policy_proprio(w.state[:, :steps]), objects, goal], dim=-1))
-        mae = weighted_mean(masked_mae(predicted, w.action[:, :steps], w.valid[:, :steps]), sample.weight)
-        return mae, {"action_mae": mae.item(), **sample.diagnostics}
+        error = masked_action_error(predicted, w.action[:, :steps], w.valid[:, :steps],
+                                    squared=self.config.action_loss == "mse")
+        loss = weighted_mean(error, sample.weight)
+        return loss, {"action_loss": loss.item(), **sample.diagnostics}
 
 
 class PlayGcbcPolicy(PlayPolicy):

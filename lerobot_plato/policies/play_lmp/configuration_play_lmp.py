@@ -15,7 +15,7 @@ class PlayLmpConfig(FixedWindowsMixin, LatentPlanConfig):
     posterior q(z | states of the window) (bidirectional GRU, states only, no actions);
     prior p(z | proprio_0, objects_0, goal) (MLP, 3 hidden layers);
     policy pi(a_t | proprio_t, objects_t, goal, z) (2-layer GRU + MLP head);
-    loss = MAE(actions of the first H-1 frames) + beta * KL(q || p), z sampled from q in training,
+    loss = E(actions of the first H-1 frames) + beta * KL(q || p), z sampled from q in training,
     z = mean of the prior at evaluation.
 
     All fields are those of `LatentPlanConfig` / `PlayPolicyConfig`; the defaults are Table 1's Block2D values

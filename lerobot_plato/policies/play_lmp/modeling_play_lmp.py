@@ -3,7 +3,7 @@
     posterior  q(z | [proprio, objects]_{0:H})        2-layer bidirectional GRU -> MLP -> Gaussian
     prior      p(z | proprio_0, objects_0, goal)      MLP with 3 hidden layers -> Gaussian
     policy     a_t = pi(proprio_t, objects_t, goal, z)   2-layer GRU -> MLP(h -> h -> A)
-    loss       MAE(a_{0:H-1}) + beta * KL(q || p),  z ~ q (reparameterised); at evaluation z = mean of p.
+    loss       E(a_{0:H-1}) + beta * KL(q || p),  z ~ q (reparameterised); at evaluation z = mean of p.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from lerobot_plato.policies.common.networks import (
     add_object_noise,
     gaussian,
     kl_divergence,
-    masked_mae,
+    masked_action_error,
     mlp,
     weighted_mean,
 )
@@ -41,7 +41,8 @@ class LatentPlanModel(nn.Module, abc.ABC):
         self.prior = mlp(prior_in_dim, [config.prior_width] * 3, 2 * z)
         self.policy_proprio = ProprioSelect(config.policy_proprio_indices, p)
         policy_in = len(config.policy_proprio_indices) + 2 * o + z
-        self.policy = RecurrentPolicy(policy_in, config.policy_hidden_size, a, head_hidden_layers=1)
+        self.policy = RecurrentPolicy(policy_in, config.policy_hidden_size, a, head_hidden_layers=1,
+                                      memory=config.policy_memory)
 
     @abc.abstractmethod
     def prior_inputs(self, proprio: Tensor, objects: Tensor, goal: Tensor) -> Tensor:
@@ -68,7 +69,7 @@ class LatentPlanModel(nn.Module, abc.ABC):
         return self.posterior(torch.cat(frames, dim=1))
 
     def decode(self, windows: list[Trajectory], goals: list[Tensor], z: Tensor) -> list[Tensor]:
-        """Per-sample action MAE (B,) of the policy on the first H-1 frames of each window, given its goal and z.
+        """Per-sample action error (B,) of the policy on the first H-1 frames of each window, given its goal and z.
 
         All windows go through the policy GRU as one batch (PLATO decodes tau(i) and tau(-) with the same z).
         """
@@ -90,7 +91,8 @@ class LatentPlanModel(nn.Module, abc.ABC):
         predicted, _ = self.policy(inputs)
         targets = torch.cat([w.action[:, :steps] for w in windows])
         valid = torch.cat([w.valid[:, :steps] for w in windows])
-        return list(masked_mae(predicted, targets, valid).split(z.shape[0]))
+        error = masked_action_error(predicted, targets, valid, squared=self.config.action_loss == "mse")
+        return list(error.split(z.shape[0]))
 
 
 class PlayLmpModel(LatentPlanModel):
@@ -105,11 +107,11 @@ class PlayLmpModel(LatentPlanModel):
         posterior = self.encode(w)
         prior = self.prior_distribution(w.state[:, 0], self.noisy_objects(w.environment_state[:, 0]), sample.goal)
         z = posterior.rsample()
-        (mae,) = self.decode([w], [sample.goal], z)
+        (action_error,) = self.decode([w], [sample.goal], z)
         kl = kl_divergence(posterior, prior)
-        loss = weighted_mean(mae + self.config.beta * kl, sample.weight)
+        loss = weighted_mean(action_error + self.config.beta * kl, sample.weight)
         return loss, {
-            "action_mae": weighted_mean(mae, sample.weight).item(),
+            "action_loss": weighted_mean(action_error, sample.weight).item(),
             "kl": weighted_mean(kl, sample.weight).item(),
             **sample.diagnostics,
         }
