@@ -14,6 +14,7 @@ dataset has been written; nothing half-written is left at `root`.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import multiprocessing as mp
 import queue
@@ -100,7 +101,8 @@ def _worker(
 ) -> None:
     """Record `seeds` into the part dataset `part_root`; report every episode (or the failure) on `progress`.
 
-    SIGTERM is turned into SystemExit so that a worker stopped from outside also finalizes its part.
+    SIGTERM is turned into SystemExit so that a worker stopped from outside also finalizes its part; a SIGTERM
+    that arrives while an episode is being written takes effect once that episode's files are complete.
     """
     from eval_envs import make_play_env
 
@@ -112,7 +114,8 @@ def _worker(
             for seed in seeds:
                 episode = play_episode(env, seed, balanced)
                 if episode is not None:
-                    writer.add_episode(episode)
+                    with _sigterm_deferred():
+                        writer.add_episode(episode)
                 progress.put(("episode", 0 if episode is None else len(episode)))
     except KeyboardInterrupt:
         progress.put(("interrupted", None))
@@ -123,8 +126,29 @@ def _worker(
         progress.put(("done", None))
 
 
+_writing = False  # inside a worker: an episode's files are being written
+_pending_signal: int | None = None
+
+
 def _exit_on_sigterm(signum, frame) -> None:
+    global _pending_signal
+    if _writing:
+        _pending_signal = signum  # never leave a half-written file: stop once the episode is complete
+        return
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second SIGTERM must not interrupt finalizing the part
     raise SystemExit(f"worker stopped by signal {signum}")
+
+
+@contextlib.contextmanager
+def _sigterm_deferred():
+    global _writing
+    _writing = True
+    try:
+        yield
+    finally:
+        _writing = False
+    if _pending_signal is not None:
+        _exit_on_sigterm(_pending_signal, None)
 
 
 def _merge_parts(repo_id: str, part_roots: list[Path], root: Path) -> None:
