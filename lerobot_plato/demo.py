@@ -35,6 +35,8 @@ class DemoConfig:
         episodes: scripted play episodes (400 ~ 2.5 h of play).
         steps: fast-trainer steps per method (batch 256).
         eval_episodes: lerobot-eval episodes per primitive.
+        learning_rate: Adam learning rate of both runs; 2e-3 rather than the paper's 4e-4, which needs many
+            more steps than a few CPU minutes allow (the benchmark uses the same).
         workers: recording processes.
     """
 
@@ -43,6 +45,7 @@ class DemoConfig:
     steps: int = 1500
     batch_size: int = 256
     eval_episodes: int = 20
+    learning_rate: float = 2e-3
     workers: int = 2
 
 
@@ -71,7 +74,8 @@ def run_demo(cfg: DemoConfig) -> Path:
         if (run / "checkpoints" / "last").exists():
             return 0.0
         shutil.rmtree(run, ignore_errors=True)
-        return train_subprocess(method, dataset, run, cfg.steps, cfg.batch_size, threads=1)
+        return train_subprocess(method, dataset, run, cfg.steps, cfg.batch_size, threads=1,
+                                policy_args=[f"--policy.optimizer_lr={cfg.learning_rate}"])
 
     with ThreadPoolExecutor(max_workers=len(methods)) as pool:
         futures = {m: pool.submit(train_method, m) for m in methods}
