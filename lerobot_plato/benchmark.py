@@ -401,7 +401,9 @@ def write_report(cfg: BenchmarkConfig, dataset: Path, results: dict[str, list[di
         f"- dataset: {summary.episodes} episodes, {summary.frames} frames ({summary.hours:.1f} h at {summary.fps} fps), "
         f"{summary.interactions} interactions, contact fraction {summary.contact_fraction:.2f}",
         f"- training: fast trainer, {cfg.steps} steps x batch {cfg.batch_size} per run "
-        f"({cfg.steps * cfg.batch_size / 1e6:.2f} M samples), Adam, the paper's Table 1 hyperparameters"
+        f"({cfg.steps * cfg.batch_size / 1e6:.2f} M samples), Adam, the paper's Table 1 hyperparameters, "
+        + ("absolute-error action loss (the paper's)" if "--policy.action_loss=mae" in cfg.policy_args else
+           "squared-error action loss (the paper's absolute error makes setpoint policies crawl; docs/decisions.md)")
         + (f"; extra policy arguments: `{' '.join(cfg.policy_args)}`" if cfg.policy_args else ""),
         f"- wall time per training run: " + ", ".join(f"{LABELS.get(k, k)} {v}" for k, v in wall.items()),
         f"- total benchmark wall time: {total_seconds / 3600:.2f} h",
