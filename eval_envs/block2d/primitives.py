@@ -265,11 +265,11 @@ class Block2DPrimitive(Primitive):
         return env.ego_position
 
     def _retreat(self, env: Block2DEnv) -> tuple[float, float]:
-        """One retreat step: a motion at speed_scale * retreat_direction for retreat_steps + 1 steps, its setpoint
-        clipped into the grid (the reference turns the velocity back once the ego has left the grid)."""
+        """One retreat step: a motion at speed_scale * retreat_direction for retreat_steps + 1 steps (its setpoint
+        is clipped into the grid by `setpoint_action`, like every setpoint; the reference turns the velocity back
+        once the ego has left the grid)."""
         velocity = (self.speed_scale * self.retreat_direction[0], self.speed_scale * self.retreat_direction[1])
-        target_x, target_y = self._motion(env, velocity, self.retreat_steps + 1, DONE)
-        return min(max(target_x, 0.0), GRID_SIZE), min(max(target_y, 0.0), GRID_SIZE)
+        return self._motion(env, velocity, self.retreat_steps + 1, DONE)
 
     def _enter(self, stage: str) -> None:
         self.stage = stage

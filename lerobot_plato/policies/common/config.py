@@ -44,11 +44,10 @@ class PlayPolicyConfig(PreTrainedConfig):
             it at rest at test time (measured on Block2D: PLATO push 3% with it, 95% without). The posterior and
             the prior still see the full robot state.
         policy_memory: whether the GRU policy carries its hidden state from step to step (within a window in
-            training, between replans at test time). Off by default: the env executes each target action with a
-            fixed P-law, so two consecutive robot positions reveal the previous command exactly, and a decoder with
-            memory learns to extrapolate its own past motion instead of reading the plan (measured on Block2D with
-            setpoint actions: PLATO 8% overall with memory; see docs/decisions.md). Without memory the policy acts
-            on the current state, goal and plan only.
+            training, between replans at test time). On by default, as in the paper. Off, each step runs the same
+            GRU cells from a zero state, so the policy acts on the current state, goal and plan only and cannot
+            extrapolate its own past motion (which the P-law makes visible in two consecutive positions); on
+            Block2D it did not help (PLATO 10% vs 8% overall with the absolute-error loss; docs/decisions.md).
         proprio_velocity_indices: which `observation.state` dimensions are velocities; None = found from the
             dataset's dimension names (names containing "velocity", or vx, vy, vz alone or after an underscore).
         action_loss: "mse" (default) or "mae" (the paper's), on normalised actions. The absolute error's minimiser
@@ -112,6 +111,11 @@ class PlayPolicyConfig(PreTrainedConfig):
     @property
     def action_dim(self) -> int:
         return self.output_features[ACTION].shape[0]
+
+    @property
+    def squared_action_error(self) -> bool:
+        """Whether the action loss is the squared error (`action_loss="mse"`) rather than the absolute error."""
+        return self.action_loss == "mse"
 
     @property
     def policy_proprio_indices(self) -> list[int]:

@@ -43,7 +43,7 @@ class PlayGcbcModel(nn.Module):
         goal = sample.goal[:, None].expand(-1, steps, -1)
         predicted, _ = self.policy(torch.cat([self.policy_proprio(w.state[:, :steps]), objects, goal], dim=-1))
         error = masked_action_error(predicted, w.action[:, :steps], w.valid[:, :steps],
-                                    squared=self.config.action_loss == "mse")
+                                    squared=self.config.squared_action_error)
         loss = weighted_mean(error, sample.weight)
         return loss, {"action_loss": loss.item(), **sample.diagnostics}
 

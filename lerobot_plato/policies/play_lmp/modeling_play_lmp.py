@@ -91,7 +91,7 @@ class LatentPlanModel(nn.Module, abc.ABC):
         predicted, _ = self.policy(inputs)
         targets = torch.cat([w.action[:, :steps] for w in windows])
         valid = torch.cat([w.valid[:, :steps] for w in windows])
-        error = masked_action_error(predicted, targets, valid, squared=self.config.action_loss == "mse")
+        error = masked_action_error(predicted, targets, valid, squared=self.config.squared_action_error)
         return list(error.split(z.shape[0]))
 
 
