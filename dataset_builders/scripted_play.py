@@ -14,7 +14,6 @@ dataset has been written; nothing half-written is left at `root`.
 
 from __future__ import annotations
 
-import contextlib
 import logging
 import multiprocessing as mp
 import queue
@@ -101,21 +100,19 @@ def _worker(
 ) -> None:
     """Record `seeds` into the part dataset `part_root`; report every episode (or the failure) on `progress`.
 
-    SIGTERM is turned into SystemExit so that a worker stopped from outside also finalizes its part; a SIGTERM
-    that arrives while an episode is being written takes effect once that episode's files are complete.
+    Ctrl-C (SIGINT) and SIGTERM stop the worker, which then finalizes its part; the writer holds either signal while
+    an episode or the finalization is being written, so a part never ends in a half-written episode.
     """
     from eval_envs import make_play_env
 
     signal.signal(signal.SIGTERM, _exit_on_sigterm)
-
     env = make_play_env(env_name)
     try:
         with PlayDatasetWriter(repo_id, part_root, play_features(env, env_name), fps=env.fps) as writer:
             for seed in seeds:
                 episode = play_episode(env, seed, balanced)
                 if episode is not None:
-                    with _sigterm_deferred():
-                        writer.add_episode(episode)
+                    writer.add_episode(episode)
                 progress.put(("episode", 0 if episode is None else len(episode)))
     except KeyboardInterrupt:
         progress.put(("interrupted", None))
@@ -126,29 +123,8 @@ def _worker(
         progress.put(("done", None))
 
 
-_writing = False  # inside a worker: an episode's files are being written
-_pending_signal: int | None = None
-
-
 def _exit_on_sigterm(signum, frame) -> None:
-    global _pending_signal
-    if _writing:
-        _pending_signal = signum  # never leave a half-written file: stop once the episode is complete
-        return
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second SIGTERM must not interrupt finalizing the part
     raise SystemExit(f"worker stopped by signal {signum}")
-
-
-@contextlib.contextmanager
-def _sigterm_deferred():
-    global _writing
-    _writing = True
-    try:
-        yield
-    finally:
-        _writing = False
-    if _pending_signal is not None:
-        _exit_on_sigterm(_pending_signal, None)
 
 
 def _merge_parts(repo_id: str, part_roots: list[Path], root: Path) -> None:
@@ -230,10 +206,13 @@ def record_scripted(
         errors.append("interrupted (Ctrl-C)")
         # workers received SIGINT too: they finalize their parts; give them time to do so
     finally:
-        for p in procs:
+        for k, p in enumerate(procs):
             p.join(timeout=120)
-            if p.is_alive():
-                p.terminate()
+            if p.is_alive():  # stuck: its part cannot be trusted, keep the others
+                p.kill()
+                p.join()
+                errors.append(f"worker {k} did not finish in 120 s and was killed; its episodes are dropped")
+                shutil.rmtree(part_roots[k], ignore_errors=True)
     try:
         _merge_parts(repo_id, part_roots, root)
     except BaseException:

@@ -9,11 +9,15 @@ Two things make it several times faster than `add_frame` per frame:
   nothing when there are no images, ~80% of `save_episode`'s time) is skipped while the episode is written.
 
 The per-frame `segment_index` column is computed here from the episode's contact with the shared segmentation.
+Ctrl-C or SIGTERM while an episode (or the finalization) is being written is held until the files are complete,
+then delivered: an interrupted recording never leaves a half-written episode.
 """
 
 from __future__ import annotations
 
 import contextlib
+import signal
+import threading
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -61,6 +65,26 @@ def _skip_image_embedding(features: dict[str, dict]) -> Iterator[None]:
         yield
     finally:
         dataset_writer.embed_images = original
+
+
+@contextlib.contextmanager
+def stop_signals_deferred() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM inside the block and deliver them, once each, when it has completed.
+
+    Only the main thread receives signals; elsewhere this does nothing.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending: list[int] = []
+    previous = {s: signal.signal(s, lambda signum, frame: pending.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler if handler is not None else signal.SIG_DFL)
+    for signum in dict.fromkeys(pending):
+        signal.raise_signal(signum)
 
 
 class PlayDatasetWriter:
@@ -130,13 +154,14 @@ class PlayDatasetWriter:
             SEGMENT_INDEX: segment_index_per_frame(length, interactions)[:, None],
             PRIMITIVE: np.asarray(episode.primitive, dtype=object),
         }
-        with _skip_image_embedding(self.features):
+        with stop_signals_deferred(), _skip_image_embedding(self.features):
             self.dataset.save_episode(episode_data=buffer)
 
     def close(self) -> None:
         if not self._closed:
             self._closed = True
-            self.dataset.finalize()
+            with stop_signals_deferred():
+                self.dataset.finalize()
 
     def __enter__(self) -> PlayDatasetWriter:
         return self

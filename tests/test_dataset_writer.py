@@ -98,3 +98,32 @@ def test_existing_root_is_refused(tmp_path):
     (tmp_path / "ds").mkdir()
     with pytest.raises(FileExistsError, match="already exists"):
         PlayDatasetWriter("local/test", tmp_path / "ds", play_features(ENV, "block2d"))
+
+
+@pytest.mark.parametrize("signum, stops_with", [("SIGINT", KeyboardInterrupt), ("SIGTERM", SystemExit)])
+def test_a_stop_signal_during_a_write_lands_after_the_episode_is_complete(tmp_path, signum, stops_with):
+    """Ctrl-C inside LeRobot's save_episode once left a part whose `index` column had a gap (CI, stop 7)."""
+    import os
+    import signal
+
+    rng = np.random.default_rng(0)
+    root = tmp_path / "ds"
+    number = getattr(signal, signum)
+    previous = signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(SystemExit("stopped")))
+    try:
+        with pytest.raises(stops_with):
+            with PlayDatasetWriter("local/test", root, play_features(ENV, "block2d")) as w:
+                w.add_episode(episode(30, [5], rng))
+                save_episode = w.dataset.save_episode
+
+                def interrupted_save(**kwargs):
+                    os.kill(os.getpid(), number)  # the signal arrives in the middle of the write
+                    return save_episode(**kwargs)
+
+                w.dataset.save_episode = interrupted_save
+                w.add_episode(episode(25, [7], rng))
+                pytest.fail("the held signal was not delivered after the write")
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    table = load_play_table(root)
+    assert table.episode_to.tolist() == [30, 55] and table.num_frames == 55
