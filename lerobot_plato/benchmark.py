@@ -132,6 +132,10 @@ TABLE1: dict[str, dict[str, list[str]]] = {
                           {"play_lmp": 1e-3, "plato": 1e-4}, 64, 256, 256),
 }
 
+#: where each env's numbers are in the paper
+PAPER_TABLES = {"block2d": "Tables 2-3", "block3d_flat": "Table 4", "block3d_platforms": "Table 5",
+                "mug3d_platforms": "Table 6", "playroom3d": "Table 7"}
+
 LABELS = {"plato": "PLATO", "plato_pre": "PLATO-PRE", "plato_r": "PLATO-R", "play_lmp": "Play-LMP",
           "play_gcbc": "Play-GCBC"}
 
@@ -347,6 +351,24 @@ def trivial_goal_fraction(env: str, tasks: list[str], n_episodes: int, seed: int
     return out
 
 
+def _action_losses(cfg: BenchmarkConfig, results: dict[str, list[dict]]) -> set[str]:
+    """The `action_loss` field of every trained run's saved policy config."""
+    losses = set()
+    for name in results:
+        for seed in cfg.seeds:
+            config = cfg.run_dir / "runs" / f"{name}_seed{seed}" / "checkpoints" / "last" / "pretrained_model"
+            if (config / "config.json").exists():
+                losses.add(json.loads((config / "config.json").read_text()).get("action_loss", "mae"))
+    return losses
+
+
+def _describe_action_loss(losses: set[str]) -> str:
+    text = {"mae": "absolute-error action loss (the paper's)",
+            "mse": "squared-error action loss (the paper's absolute error makes setpoint policies crawl; "
+                   "docs/decisions.md)"}
+    return " / ".join(text.get(loss, f"{loss} action loss") for loss in sorted(losses)) or "action loss unknown"
+
+
 def write_report(cfg: BenchmarkConfig, dataset: Path, results: dict[str, list[dict]], seconds: dict[str, list[float]],
                  total_seconds: float) -> Path:
     from dataset_builders.summary import summarize
@@ -392,7 +414,7 @@ def write_report(cfg: BenchmarkConfig, dataset: Path, results: dict[str, list[di
         "",
         *ours,
         "",
-        "## Paper (Belkhale et al. 2022, Tables 2-3, scripted play)",
+        f"## Paper (Belkhale et al. 2022, {PAPER_TABLES[cfg.env]}, scripted play)",
         "",
         *theirs,
         "",
@@ -402,8 +424,7 @@ def write_report(cfg: BenchmarkConfig, dataset: Path, results: dict[str, list[di
         f"{summary.interactions} interactions, contact fraction {summary.contact_fraction:.2f}",
         f"- training: fast trainer, {cfg.steps} steps x batch {cfg.batch_size} per run "
         f"({cfg.steps * cfg.batch_size / 1e6:.2f} M samples), Adam, the paper's Table 1 hyperparameters, "
-        + ("absolute-error action loss (the paper's)" if "--policy.action_loss=mae" in cfg.policy_args else
-           "squared-error action loss (the paper's absolute error makes setpoint policies crawl; docs/decisions.md)")
+        + _describe_action_loss(_action_losses(cfg, results))
         + (f"; extra policy arguments: `{' '.join(cfg.policy_args)}`" if cfg.policy_args else ""),
         f"- wall time per training run: " + ", ".join(f"{LABELS.get(k, k)} {v}" for k, v in wall.items()),
         f"- total benchmark wall time: {total_seconds / 3600:.2f} h",

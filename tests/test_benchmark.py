@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from dataset_builders.false_contact import add_false_contacts
-from lerobot_plato.benchmark import PAPER, TABLE1, BenchmarkConfig, run_benchmark
+from lerobot_plato.benchmark import PAPER, PAPER_TABLES, TABLE1, BenchmarkConfig, run_benchmark
 from lerobot_plato.data import load_play_table
 from lerobot_plato.segmentation import find_interactions
 
@@ -34,7 +34,7 @@ def test_paper_tables_cover_every_env_and_primitive():
         primitives = set(play_env_class(env).primitive_names)
         for method, row in table.items():
             assert set(row) <= primitives, (env, method, set(row) - primitives)
-        assert env in TABLE1
+        assert env in TABLE1 and env in PAPER_TABLES
 
 
 def test_benchmark_end_to_end_writes_the_report_and_ships_the_checkpoint(block2d_dataset, tmp_path):
@@ -47,6 +47,7 @@ def test_benchmark_end_to_end_writes_the_report_and_ships_the_checkpoint(block2d
     text = report.read_text()
     assert "PLATO (ours, 1 seed)" in text and "PLATO (paper)" in text and "99.1(0.5)" in text
     assert "goals already satisfied at the start" in text
+    assert "Tables 2-3" in text and "squared-error action loss" in text  # read from the trained run's config
     assert (tmp_path / "report" / "training_curves.png").stat().st_size > 1000
     results = json.loads((tmp_path / "report" / "results.json").read_text())
     assert set(results["results"]["plato"][0]["success"]) == set(PAPER["block2d"]["plato"])
