@@ -28,7 +28,7 @@ import numpy as np
 from tqdm import tqdm
 
 from dataset_builders.schema import play_features
-from dataset_builders.writer import PlayDatasetWriter, PlayEpisode
+from dataset_builders.writer import PlayDatasetWriter, PlayEpisode, stop_signals_deferred
 
 logger = logging.getLogger(__name__)
 
@@ -204,22 +204,26 @@ def record_scripted(
                     running -= 1
     except KeyboardInterrupt:
         errors.append("interrupted (Ctrl-C)")
-        # workers received SIGINT too: they finalize their parts; give them time to do so
     finally:
-        for k, p in enumerate(procs):
-            p.join(timeout=120)
-            if p.is_alive():  # stuck: its part cannot be trusted, keep the others
-                p.kill()
-                p.join()
-                errors.append(f"worker {k} did not finish in 120 s and was killed; its episodes are dropped")
-                shutil.rmtree(part_roots[k], ignore_errors=True)
-    try:
-        _merge_parts(repo_id, part_roots, root)
-    except BaseException:
-        shutil.rmtree(root, ignore_errors=True)
-        raise
-    finally:
-        shutil.rmtree(parts_dir, ignore_errors=True)
+        # the workers finalize their parts (they received the Ctrl-C too), then the parts are merged; a Ctrl-C or
+        # SIGTERM from now on cannot cut this short: the dataset is completed first and the signal is reported
+        with stop_signals_deferred(deliver=False) as held:
+            for k, p in enumerate(procs):
+                p.join(timeout=120)
+                if p.is_alive():  # stuck: its part cannot be trusted, keep the others
+                    p.kill()
+                    p.join()
+                    errors.append(f"worker {k} did not finish in 120 s and was killed; its episodes are dropped")
+                    shutil.rmtree(part_roots[k], ignore_errors=True)
+            try:
+                _merge_parts(repo_id, part_roots, root)
+            except BaseException:
+                shutil.rmtree(root, ignore_errors=True)
+                raise
+            finally:
+                shutil.rmtree(parts_dir, ignore_errors=True)
+        if held and not errors:
+            errors.append("interrupted (Ctrl-C) while the dataset was being completed")
 
     from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
 

@@ -68,23 +68,25 @@ def _skip_image_embedding(features: dict[str, dict]) -> Iterator[None]:
 
 
 @contextlib.contextmanager
-def stop_signals_deferred() -> Iterator[None]:
-    """Hold SIGINT and SIGTERM inside the block and deliver them, once each, when it has completed.
+def stop_signals_deferred(deliver: bool = True) -> Iterator[list[int]]:
+    """Hold SIGINT and SIGTERM inside the block; when it has completed, deliver them (once each) or, with
+    `deliver=False`, only report them in the yielded list.
 
     Only the main thread receives signals; elsewhere this does nothing.
     """
+    held: list[int] = []
     if threading.current_thread() is not threading.main_thread():
-        yield
+        yield held
         return
-    pending: list[int] = []
-    previous = {s: signal.signal(s, lambda signum, frame: pending.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
+    previous = {s: signal.signal(s, lambda signum, frame: held.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        yield
+        yield held
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler if handler is not None else signal.SIG_DFL)
-    for signum in dict.fromkeys(pending):
-        signal.raise_signal(signum)
+    if deliver:
+        for signum in dict.fromkeys(held):
+            signal.raise_signal(signum)
 
 
 class PlayDatasetWriter:

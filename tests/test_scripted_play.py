@@ -61,13 +61,17 @@ def _wait_for_parts(root: Path, n: int, timeout: float = 120.0) -> None:
     raise TimeoutError("the workers did not start writing")
 
 
-def test_ctrl_c_keeps_every_finished_episode(tmp_path):
+@pytest.mark.parametrize("presses", [1, 2], ids=["ctrl-c", "ctrl-c-twice"])
+def test_ctrl_c_keeps_every_finished_episode(tmp_path, presses):
     root = tmp_path / "play"
     proc = subprocess.Popen([*CLI, "record-scripted", "--env", "block2d", "--episodes", "100000", "--repo-id",
                              "local/ctrlc", "--root", str(root), "--workers", "2"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     _wait_for_parts(root, 2)
-    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal does: the whole process group
+    for press in range(presses):  # what Ctrl-C in a terminal does: SIGINT to the whole process group
+        if press:
+            time.sleep(0.3)  # the second press lands while the workers finalize and the parent waits to merge
+        os.killpg(proc.pid, signal.SIGINT)
     out, err = proc.communicate(timeout=180)
     assert proc.returncode == 1, err[-2000:]
     assert "interrupted" in err
