@@ -110,6 +110,7 @@ def test_a_stop_signal_during_a_write_lands_after_the_episode_is_complete(tmp_pa
     root = tmp_path / "ds"
     number = getattr(signal, signum)
     previous = signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(SystemExit("stopped")))
+    previous_int = signal.signal(signal.SIGINT, signal.default_int_handler)  # also when the runner ignores Ctrl-C
     try:
         with pytest.raises(stops_with):
             with PlayDatasetWriter("local/test", root, play_features(ENV, "block2d")) as w:
@@ -125,5 +126,6 @@ def test_a_stop_signal_during_a_write_lands_after_the_episode_is_complete(tmp_pa
                 pytest.fail("the held signal was not delivered after the write")
     finally:
         signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGINT, previous_int)
     table = load_play_table(root)
     assert table.episode_to.tolist() == [30, 55] and table.num_frames == 55

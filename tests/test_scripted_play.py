@@ -61,12 +61,19 @@ def _wait_for_parts(root: Path, n: int, timeout: float = 120.0) -> None:
     raise TimeoutError("the workers did not start writing")
 
 
+def _as_in_a_terminal() -> None:
+    """Ctrl-C enabled in the recorder, as in a terminal: a test runner started in the background by a
+    non-interactive shell ignores SIGINT, and its children would inherit that."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("presses", [1, 2], ids=["ctrl-c", "ctrl-c-twice"])
 def test_ctrl_c_keeps_every_finished_episode(tmp_path, presses):
     root = tmp_path / "play"
     proc = subprocess.Popen([*CLI, "record-scripted", "--env", "block2d", "--episodes", "100000", "--repo-id",
                              "local/ctrlc", "--root", str(root), "--workers", "2"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=_as_in_a_terminal)
     _wait_for_parts(root, 2)
     for press in range(presses):  # what Ctrl-C in a terminal does: SIGINT to the whole process group
         if press:
