@@ -69,7 +69,18 @@ class GoalConditionedEnv(gym.Env):
         for _ in range(MAX_START_ATTEMPTS):
             start_seed = int(self.np_random.integers(2**31 - 1))
             obs, info = self.play.reset(seed=start_seed)
-            primitive = self.play.sample_primitive(np.random.default_rng(start_seed), name=self.task, retreat=False)
+            rng = np.random.default_rng(start_seed)
+            primitive = self.play.sample_primitive(rng, name=self.task, retreat=False)
+            setup = getattr(self.play, "eval_setup_primitives", {}).get(self.task)
+            if primitive is None and setup is not None:
+                # no reset state allows this task (e.g. take the block out of the cabinet): the start is made by
+                # play, the setup primitive (with its retreat) run from the reset
+                before = self.play.sample_primitive(rng, name=setup, retreat=True)
+                if before is None:
+                    continue
+                while not before.done:
+                    obs, _, _, _, info = self.play.step(before.act(self.play))
+                primitive = self.play.sample_primitive(rng, name=self.task, retreat=False)
             if primitive is None:
                 continue
             start = self.play.get_state()

@@ -12,14 +12,17 @@ from eval_envs.lerobot_configs import play_env_class
 
 #: one primitive per world (the protocol is shared; the primitives' own effects are tested in test_block3d_*)
 CASES = [("block3d_flat", "top_rotate_left"), ("block3d_platforms", "lift_left"),
-         ("mug3d_platforms", "push_forward"), ("playroom3d", "drawer_open")]
+         ("mug3d_platforms", "push_forward"), ("playroom3d", "drawer_open"),
+         ("playroom3d", "from_cabinet")]  # no reset puts the block in the cabinet: the start is made by to_cabinet
 
 
 @pytest.mark.parametrize(("env_name", "task"), CASES)
 def test_3d_goal_generation_is_reproducible_and_the_start_is_restored_exactly(env_name, task):
     env = GoalConditionedEnv(env_name, task, render_mode=None)
     obs_a, _ = env.reset(seed=5)
-    assert len(env.play.get_state().actions) == 0  # back at the start: no action since the reset
+    made_by_setup = task in getattr(env.play, "eval_setup_primitives", {})
+    start_actions = len(env.play.get_state().actions)  # back at the start: only the setup's actions since the reset
+    assert start_actions > 0 if made_by_setup else start_actions == 0
     obs_b, _ = GoalConditionedEnv(env_name, task, render_mode=None).reset(seed=5)
     assert all(np.array_equal(obs_a[k], obs_b[k]) for k in obs_a)  # same seed: same start, same goal
     assert not np.array_equal(obs_a["goal"], obs_a["environment_state"])  # the primitive moved something

@@ -285,6 +285,9 @@ class Playroom3DEnv(Bullet3DPlayEnv):
         "button_press_3",
     )  # fmt: skip
 
+    #: evaluation starts of tasks that no reset allows are made by running this primitive first (goal_eval.py)
+    eval_setup_primitives = {"from_drawer": "to_drawer", "from_cabinet": "to_cabinet"}
+
     def __init__(self, render_mode: str | None = None, render_width: int = 256, render_height: int = 256):
         super().__init__(render_mode=render_mode, render_width=render_width, render_height=render_height)
         self.bodies: PlayroomBodies | None = None
