@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -74,6 +74,9 @@ class PlayEnv(gym.Env, abc.ABC):
     max_contact_len: int
     #: Control frequency in Hz (= dataset fps).
     fps: int = 10
+    #: Evaluation tasks that no reset state allows, mapped to the primitive that the goal-conditioned evaluation runs
+    #: from the reset first to make their start (e.g. Playroom3D: put the block in the cabinet to take it out).
+    eval_setup_primitives: ClassVar[dict[str, str]] = {}
 
     #: When set (by the goal-conditioned evaluation), `render()` draws this object state as the goal.
     goal_environment_state: np.ndarray | None = None

@@ -71,10 +71,10 @@ class GoalConditionedEnv(gym.Env):
             obs, info = self.play.reset(seed=start_seed)
             rng = np.random.default_rng(start_seed)
             primitive = self.play.sample_primitive(rng, name=self.task, retreat=False)
-            setup = getattr(self.play, "eval_setup_primitives", {}).get(self.task)
-            if primitive is None and setup is not None:
+            if primitive is None and self.task in self.play.eval_setup_primitives:
                 # no reset state allows this task (e.g. take the block out of the cabinet): the start is made by
                 # play, the setup primitive (with its retreat) run from the reset
+                setup = self.play.eval_setup_primitives[self.task]
                 before = self.play.sample_primitive(rng, name=setup, retreat=True)
                 if before is None:
                     continue

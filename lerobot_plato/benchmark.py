@@ -351,15 +351,10 @@ def trivial_goal_fraction(env: str, tasks: list[str], n_episodes: int, seed: int
     return out
 
 
-def _action_losses(cfg: BenchmarkConfig, results: dict[str, list[dict]]) -> set[str]:
+def _action_losses(checkpoints: dict[str, list[tuple[Path, dict]]]) -> set[str]:
     """The `action_loss` field of every trained run's saved policy config."""
-    losses = set()
-    for name in results:
-        for seed in cfg.seeds:
-            config = cfg.run_dir / "runs" / f"{name}_seed{seed}" / "checkpoints" / "last" / "pretrained_model"
-            if (config / "config.json").exists():
-                losses.add(json.loads((config / "config.json").read_text()).get("action_loss", "mae"))
-    return losses
+    return {json.loads((path / "config.json").read_text()).get("action_loss", "mae")  # older configs: the paper's
+            for entries in checkpoints.values() for path, _ in entries}
 
 
 def _describe_action_loss(losses: set[str]) -> str:
@@ -370,7 +365,7 @@ def _describe_action_loss(losses: set[str]) -> str:
 
 
 def write_report(cfg: BenchmarkConfig, dataset: Path, results: dict[str, list[dict]], seconds: dict[str, list[float]],
-                 total_seconds: float) -> Path:
+                 total_seconds: float, action_losses: set[str]) -> Path:
     from dataset_builders.summary import summarize
     from lerobot_plato.reporting import plot_training_curves
 
@@ -424,7 +419,7 @@ def write_report(cfg: BenchmarkConfig, dataset: Path, results: dict[str, list[di
         f"{summary.interactions} interactions, contact fraction {summary.contact_fraction:.2f}",
         f"- training: fast trainer, {cfg.steps} steps x batch {cfg.batch_size} per run "
         f"({cfg.steps * cfg.batch_size / 1e6:.2f} M samples), Adam, the paper's Table 1 hyperparameters, "
-        + _describe_action_loss(_action_losses(cfg, results))
+        + _describe_action_loss(action_losses)
         + (f"; extra policy arguments: `{' '.join(cfg.policy_args)}`" if cfg.policy_args else ""),
         f"- wall time per training run: " + ", ".join(f"{LABELS.get(k, k)} {v}" for k, v in wall.items()),
         f"- total benchmark wall time: {total_seconds / 3600:.2f} h",
@@ -492,6 +487,6 @@ def run_benchmark(cfg: BenchmarkConfig) -> Path:
         results.setdefault(run.name, []).append(result)
         seconds.setdefault(run.name, []).append(train_seconds)
         checkpoints.setdefault(run.name, []).append((checkpoint, result))
-    report = write_report(cfg, dataset, results, seconds, time.perf_counter() - start)
+    report = write_report(cfg, dataset, results, seconds, time.perf_counter() - start, _action_losses(checkpoints))
     ship_best_checkpoints(cfg, checkpoints)
     return report

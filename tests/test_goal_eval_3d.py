@@ -20,7 +20,7 @@ CASES = [("block3d_flat", "top_rotate_left"), ("block3d_platforms", "lift_left")
 def test_3d_goal_generation_is_reproducible_and_the_start_is_restored_exactly(env_name, task):
     env = GoalConditionedEnv(env_name, task, render_mode=None)
     obs_a, _ = env.reset(seed=5)
-    made_by_setup = task in getattr(env.play, "eval_setup_primitives", {})
+    made_by_setup = task in env.play.eval_setup_primitives
     start_actions = len(env.play.get_state().actions)  # back at the start: only the setup's actions since the reset
     assert start_actions > 0 if made_by_setup else start_actions == 0
     obs_b, _ = GoalConditionedEnv(env_name, task, render_mode=None).reset(seed=5)

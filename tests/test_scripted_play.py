@@ -145,4 +145,3 @@ def test_cli_help_for_every_command():
     for name in COMMANDS:
         result = subprocess.run([*CLI, name, "--help"], capture_output=True, text=True, timeout=120)
         assert result.returncode == 0 and "usage: lerobot-plato" in result.stdout, name
-

@@ -285,7 +285,6 @@ class Playroom3DEnv(Bullet3DPlayEnv):
         "button_press_3",
     )  # fmt: skip
 
-    #: evaluation starts of tasks that no reset allows are made by running this primitive first (goal_eval.py)
     eval_setup_primitives = {"from_drawer": "to_drawer", "from_cabinet": "to_cabinet"}
 
     def __init__(self, render_mode: str | None = None, render_width: int = 256, render_height: int = 256):
