@@ -122,7 +122,8 @@ KEY_MAPS: dict[tuple[str, ...], KeyMap] = {
             MoveAxis("target_ee_position_z", "ee_position_z", 0.02, pygame.K_s, pygame.K_w, "hand down / up"),
             MoveAxis("target_ee_yaw", "ee_orientation_yaw", 0.15, pygame.K_q, pygame.K_e, "yaw - / +", wrap=True),
         ),
-        toggles=(Toggle("gripper_command", pygame.K_g, "gripper", state="gripper_state"),),
+        # no state word: the 'contact' line already says whether the fingers touch the object
+        toggles=(Toggle("gripper_command", pygame.K_g, "gripper"),),
         note="0.2 m/s, 1.5 rad/s (Shift: x2.5)",
     ),
 }
@@ -549,7 +550,9 @@ class TeleopWindow:
         self.font = pygame.font.Font(None, 24)
         self.small = pygame.font.Font(None, 20)
         frame = self._frame()
-        self.scene_size = (frame.shape[1], frame.shape[0])
+        # a small render (the 3D worlds' 256 px camera) is scaled up to the window's height
+        scale = max(1.0, MIN_HEIGHT / frame.shape[0])
+        self.scene_size = (round(frame.shape[1] * scale), round(frame.shape[0] * scale))
         size = (self.scene_size[0] + PANEL_WIDTH, max(self.scene_size[1], MIN_HEIGHT))
         self.screen = pygame.display.set_mode(size)
         pygame.display.set_caption(title or f"lerobot-plato teleop: {session.env_name} -> {session.root}")
@@ -566,7 +569,10 @@ class TeleopWindow:
         self.screen.fill(PANEL_BACKGROUND)
         frame = self._frame()
         height, width = frame.shape[:2]
-        self.screen.blit(pygame.image.frombuffer(frame.tobytes(), (width, height), "RGB"), (0, 0))
+        scene = pygame.image.frombuffer(frame.tobytes(), (width, height), "RGB")
+        if (width, height) != self.scene_size:
+            scene = pygame.transform.smoothscale(scene, self.scene_size)
+        self.screen.blit(scene, (0, 0))
         x, y = self.scene_size[0] + 16, 12
         lines = self.session.status_lines()
         color = REC_COLOR if self.session.recording else WAIT_COLOR

@@ -323,3 +323,44 @@ def test_recorded_human_play_trains_with_both_trainers(env, tmp_path):
     )
     assert result.returncode == 0, result.stderr[-3000:]
     assert (stock / "checkpoints" / "000002" / "pretrained_model" / "model.safetensors").exists()
+
+
+def test_a_3d_world_records_with_its_keys_in_the_window(tmp_path):
+    """Block3D-Flat, real pybullet: arrows / w / e move the hand's target from its current pose, g closes the
+    gripper, and the window loop renders the scene and saves a reloadable episode."""
+    env = make_play_env("block3d_flat", render_mode="rgb_array")
+    names = env.agent_pos_names
+    x, z, yaw, grip = (names.index(n) for n in ("ee_position_x", "ee_position_z", "ee_orientation_yaw",
+                                                  "gripper_state"))
+    root = tmp_path / "human3d"
+    with TeleopSession(env, "block3d_flat", "local/human3d", root, seed=0) as session:
+        window = TeleopWindow(session)
+        post(down(K.K_RIGHT))
+        assert window.run(max_ticks=4, realtime=False) == 4
+        post(up(K.K_RIGHT), down(K.K_w), down(K.K_e))
+        window.run(max_ticks=4, realtime=False)
+        post(up(K.K_w), up(K.K_e), down(K.K_g))
+        window.run(max_ticks=6, realtime=False)
+        assert "gripper   ON" in session.status_lines()
+        window.save_screenshot(tmp_path / "shot.png")
+        post(down(K.K_s))  # 's' moves the hand down in 3D, it does not save
+        window.run(max_ticks=1, realtime=False)
+        assert session.saved_episodes == 0
+        post(up(K.K_s), down(K.K_RETURN))
+        window.run(max_ticks=1, realtime=False)
+        assert session.saved_episodes == 1
+        window.close()
+    env.close()
+    assert (tmp_path / "shot.png").stat().st_size > 1000
+    ds = LeRobotDataset("local/human3d", root=root)
+    assert ds.meta.total_episodes == 1 and len(ds) == 15 and ds[0]["primitive"] == HUMAN
+    state, action = (np.stack([ds[i][k].numpy() for i in range(15)]) for k in ("observation.state", "action"))
+    np.testing.assert_allclose(action[:4, 0], state[:4, x] + 0.02, atol=1e-6)  # Right: target 2 cm along +x
+    assert state[4, x] - state[0, x] > 0.05  # ... and the hand moved
+    np.testing.assert_allclose(action[4:8, 2], state[4:8, z] + 0.02, atol=1e-6)  # w: up
+    assert state[8, z] - state[4, z] > 0.05
+    np.testing.assert_allclose(action[4:8, 3], state[4:8, yaw] + 0.15, atol=1e-5)  # e: yaw +
+    assert action[:8, 4].tolist() == [0] * 8 and action[8:, 4].tolist() == [1] * 7  # g closes the gripper
+    assert state[-1, grip] > state[8, grip] + 0.3
+    np.testing.assert_allclose(action[14, 2], state[14, z] - 0.02, atol=1e-6)  # s: down
+    assert ds.meta.features["observation.contact"]["info"]["env"] == "block3d_flat"
