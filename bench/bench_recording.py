@@ -12,6 +12,7 @@ Ratios are against the raw stepping rate of the same run.
 from __future__ import annotations
 
 import argparse
+import math
 import shutil
 import tempfile
 import time
@@ -40,7 +41,9 @@ def main() -> None:
     tmp = Path(tempfile.mkdtemp(prefix="bench_recording_"))
     try:
         one = record_scripted(args.env, args.raw_episodes, "local/bench1", tmp / "one", workers=1, show_progress=False)
-        episodes = int(round(args.frames / frames_per_episode))
+        # 5 % more episodes than the raw sample's mean length asks for, so the dataset reaches the target size
+        # (episode lengths vary with the primitives drawn)
+        episodes = math.ceil(1.05 * args.frames / frames_per_episode)
         many = record_scripted(args.env, episodes, "local/benchk", tmp / "many", workers=args.workers,
                                show_progress=False)
     finally:
@@ -54,7 +57,8 @@ def main() -> None:
     print(f"{label:<44}{many_rate:>10.0f}{many_rate / raw:>9.2f}")
     hours = many.frames / 10 / 3600
     print(f"\n{many.frames} frames ({hours:.1f} h of play) written in {many.seconds:.0f} s "
-          f"({many.seconds / 60:.1f} min; goal: 540k frames in <= 5 min)")
+          f"({many.seconds / 60:.1f} min; goal: {args.frames} frames in <= 5 min"
+          f"{'' if many.frames >= args.frames else ', TARGET SIZE NOT REACHED'})")
 
 
 if __name__ == "__main__":
