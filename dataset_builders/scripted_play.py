@@ -151,8 +151,14 @@ def record_scripted(
     workers: int = 1,
     balanced: bool = True,
     show_progress: bool = True,
+    stop_timeout_s: float = 120.0,
 ) -> RecordingResult:
-    """Record `episodes` scripted-play episodes of `env_name` into a new LeRobotDataset at `root`."""
+    """Record `episodes` scripted-play episodes of `env_name` into a new LeRobotDataset at `root`.
+
+    `workers` processes record consecutive seed ranges into part datasets that are merged at the end. After the
+    recording ends or stops (Ctrl-C, a failing worker), each worker gets `stop_timeout_s` seconds to finalize its
+    part; one that is still running then is killed and its part dropped, and the others are merged.
+    """
     root = Path(root)
     if root.exists():
         raise FileExistsError(f"--root {root} already exists; choose a new directory")
@@ -209,11 +215,12 @@ def record_scripted(
         # SIGTERM from now on cannot cut this short: the dataset is completed first and the signal is reported
         with stop_signals_deferred(deliver=False) as held:
             for k, p in enumerate(procs):
-                p.join(timeout=120)
+                p.join(timeout=stop_timeout_s)
                 if p.is_alive():  # stuck: its part cannot be trusted, keep the others
                     p.kill()
                     p.join()
-                    errors.append(f"worker {k} did not finish in 120 s and was killed; its episodes are dropped")
+                    errors.append(f"worker {k} did not finish in {stop_timeout_s:g} s and was killed; its episodes "
+                                  "are dropped")
                     shutil.rmtree(part_roots[k], ignore_errors=True)
             try:
                 _merge_parts(repo_id, part_roots, root)

@@ -13,7 +13,8 @@ import pytest
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 from dataset_builders.hub import push
-from dataset_builders.scripted_play import record_scripted
+from dataset_builders.scripted_play import play_episode, record_scripted
+from eval_envs import make_play_env
 from dataset_builders.summary import summarize
 from lerobot_plato.data import load_play_table
 from lerobot_plato.segmentation import find_interactions, segment_index_per_frame
@@ -145,3 +146,35 @@ def test_cli_help_for_every_command():
     for name in COMMANDS:
         result = subprocess.run([*CLI, name, "--help"], capture_output=True, text=True, timeout=120)
         assert result.returncode == 0 and "usage: lerobot-plato" in result.stdout, name
+
+
+def test_a_hung_worker_is_killed_and_the_others_are_kept(tmp_path):
+    """One worker stops responding (SIGSTOP), then Ctrl-C: the recorder waits `stop_timeout_s` for it, kills it,
+    drops its part and still writes the other worker's episodes as a loadable dataset."""
+    root = tmp_path / "play"
+    script = ("import sys\nfrom dataset_builders.scripted_play import record_scripted\n"
+              "r = record_scripted('block2d', 100000, 'local/hang', sys.argv[1], workers=2, show_progress=False, "
+              "stop_timeout_s=3)\nprint('episodes', r.episodes)\nprint('error', r.error)\n")
+    proc = subprocess.Popen([sys.executable, "-c", script, str(root)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True, preexec_fn=_as_in_a_terminal)
+    _wait_for_parts(root, 2)
+    workers = [w for w in psutil.Process(proc.pid).children(recursive=True) if "spawn_main" in " ".join(w.cmdline())]
+    assert len(workers) == 2
+    hung, alive = workers
+    hung.suspend()
+    os.killpg(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=180)
+    assert proc.returncode == 0, err[-2000:]
+    assert "did not finish in 3 s and was killed; its episodes are dropped" in out
+    assert not hung.is_running() and not alive.is_running()
+    ds = LeRobotDataset("local/hang", root=root)
+    assert f"episodes {ds.meta.total_episodes}\n" in out and ds.meta.total_episodes > 0
+    assert len(ds) == ds.meta.total_frames
+    # only the responsive worker's part survived: the dataset starts with its first seed (0 or 50000), unmixed
+    env = make_play_env("block2d")
+    starts = [play_episode(env, seed).action for seed in (0, 50_000)]
+    env.close()
+    table = load_play_table(root)
+    first = table.action[: table.episode_to[0]]
+    assert sum(len(s) == len(first) and np.array_equal(s, first) for s in starts) == 1
+    assert not (tmp_path / ".play.parts").exists()
