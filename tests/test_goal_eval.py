@@ -97,3 +97,25 @@ def test_lerobot_eval_scores_a_freshly_trained_policy_per_primitive(block2d_data
     assert all(info["per_group"][t]["n_episodes"] == 2 for t in TASKS)
     assert info["overall"]["n_episodes"] == 14
     assert (out / "videos" / "push_left_0" / "eval_episode_0.mp4").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("method", ["plato", "play_lmp", "play_gcbc"])
+def test_shipped_checkpoints_run_in_lerobot_eval_and_their_cards_hold_their_results(method, tmp_path):
+    from pathlib import Path
+
+    checkpoint = Path(__file__).resolve().parents[1] / "bench" / "checkpoints" / "block2d" / method
+    config = json.loads((checkpoint / "config.json").read_text())
+    assert config["type"] == method
+    results = json.loads((checkpoint / "eval_results.json").read_text())
+    assert sorted(results["success"]) == sorted(TASKS)
+    card = (checkpoint / "README.md").read_text()
+    for task, value in results["success"].items():
+        assert f"| {task} | {value:.1f} |" in card
+    out = tmp_path / "eval"
+    cmd = [sys.executable, "-m", "lerobot.scripts.lerobot_eval", f"--policy.path={checkpoint}", "--policy.device=cpu",
+           "--env.type=plato_block2d", "--env.task=push_right", "--eval.n_episodes=1", "--eval.batch_size=1",
+           f"--output_dir={out}"]
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    info = json.loads((out / "eval_info.json").read_text())
+    assert info["overall"]["n_episodes"] == 1
