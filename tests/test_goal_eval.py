@@ -81,18 +81,23 @@ def test_env_config_all_gives_one_vector_env_per_primitive():
         PlatoBlock2DEnvConfig(task="spin")
 
 
+def lerobot_eval(checkpoint, task: str, n_episodes: int, out) -> dict:
+    """LeRobot's own `lerobot-eval` on Block2D, in a subprocess; returns its eval_info.json."""
+    cmd = [sys.executable, "-m", "lerobot.scripts.lerobot_eval", f"--policy.path={checkpoint}", "--policy.device=cpu",
+           "--env.type=plato_block2d", f"--env.task={task}", f"--eval.n_episodes={n_episodes}",
+           f"--eval.batch_size={n_episodes}", f"--output_dir={out}"]
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    return json.loads((out / "eval_info.json").read_text())
+
+
 def test_lerobot_eval_scores_a_freshly_trained_policy_per_primitive(block2d_dataset, tmp_path):
     from lerobot_plato.train import TrainConfig, train
 
     checkpoint = train(TrainConfig(policy="plato", dataset=block2d_dataset, output_dir=tmp_path / "run", steps=20,
                                    batch_size=16, log_freq=10, save_freq=20), show_progress=False)
     out = tmp_path / "eval"
-    cmd = [sys.executable, "-m", "lerobot.scripts.lerobot_eval", f"--policy.path={checkpoint}", "--policy.device=cpu",
-           "--env.type=plato_block2d", "--env.task=all", "--eval.n_episodes=2", "--eval.batch_size=2",
-           f"--output_dir={out}"]
-    result = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
-    assert result.returncode == 0, result.stderr[-3000:]
-    info = json.loads((out / "eval_info.json").read_text())
+    info = lerobot_eval(checkpoint, "all", 2, out)
     assert sorted(info["per_group"]) == sorted(TASKS)
     assert all(info["per_group"][t]["n_episodes"] == 2 for t in TASKS)
     assert info["overall"]["n_episodes"] == 14
@@ -111,11 +116,4 @@ def test_shipped_checkpoints_run_in_lerobot_eval_and_their_cards_hold_their_resu
     card = (checkpoint / "README.md").read_text()
     for task, value in results["success"].items():
         assert f"| {task} | {value:.1f} |" in card
-    out = tmp_path / "eval"
-    cmd = [sys.executable, "-m", "lerobot.scripts.lerobot_eval", f"--policy.path={checkpoint}", "--policy.device=cpu",
-           "--env.type=plato_block2d", "--env.task=push_right", "--eval.n_episodes=1", "--eval.batch_size=1",
-           f"--output_dir={out}"]
-    result = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
-    assert result.returncode == 0, result.stderr[-3000:]
-    info = json.loads((out / "eval_info.json").read_text())
-    assert info["overall"]["n_episodes"] == 1
+    assert lerobot_eval(checkpoint, "push_right", 1, tmp_path / "eval")["overall"]["n_episodes"] == 1
