@@ -122,7 +122,7 @@ KEY_MAPS: dict[tuple[str, ...], KeyMap] = {
             MoveAxis("target_ee_position_z", "ee_position_z", 0.02, pygame.K_s, pygame.K_w, "hand down / up"),
             MoveAxis("target_ee_yaw", "ee_orientation_yaw", 0.15, pygame.K_q, pygame.K_e, "yaw - / +", wrap=True),
         ),
-        # no state word: the 'contact' line already says whether the fingers touch the object
+        # no agent_pos dimension shown beside ON: the 'contact' line says whether the fingers touch the object
         toggles=(Toggle("gripper_command", pygame.K_g, "gripper"),),
         note="0.2 m/s, 1.5 rad/s (Shift: x2.5)",
     ),

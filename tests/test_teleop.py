@@ -335,6 +335,7 @@ def test_a_3d_world_records_with_its_keys_in_the_window(tmp_path):
     root = tmp_path / "human3d"
     with TeleopSession(env, "block3d_flat", "local/human3d", root, seed=0) as session:
         window = TeleopWindow(session)
+        assert window.scene_size == (400, 400)  # the 256 px camera image, scaled to the window's height
         post(down(K.K_RIGHT))
         assert window.run(max_ticks=4, realtime=False) == 4
         post(up(K.K_RIGHT), down(K.K_w), down(K.K_e))
